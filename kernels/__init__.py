@@ -1,0 +1,1 @@
+"""Warp kernels of warpcell, installed as ``warpcell.kernels`` (source in the top-level ``kernels/``)."""

@@ -1,0 +1,1 @@
+"""warpcell: multi-phase-field simulation of epithelial monolayers on NVIDIA Warp."""

@@ -1,0 +1,1 @@
+"""Observables of the paper on numpy fields (periodic boxes throughout)."""

@@ -1,0 +1,1 @@
+"""Scene presets shipped with warpcell (TOML files)."""
