@@ -1,0 +1,92 @@
+"""Tissue fields on the full lattice: sums over cells (MODEL.md §4 steps 1 and 4) and the stress.
+
+Node kernels run on the launch shape ``(N, P, P // nloop)``; each thread walks ``nloop``
+consecutive patch columns (``nloop = 1`` on CUDA, ``nloop = P`` on the serial CPU device: same
+source, same results).
+"""
+
+import functools
+
+import warp as wp
+
+from .stencil import wrap_once
+from .terms import Terms
+
+
+@functools.cache
+def build(scalar, terms: Terms):
+    @wp.kernel(module="unique")
+    def tissue_sums(
+        phi: wp.array3d(dtype=scalar),
+        theta: wp.array(dtype=scalar),
+        origin: wp.array2d(dtype=wp.int32),
+        nloop: int,
+        sum_phi2: wp.array2d(dtype=scalar),
+        sum_phi: wp.array2d(dtype=scalar),
+        Qxx: wp.array2d(dtype=scalar),
+        Qxy: wp.array2d(dtype=scalar),
+        area: wp.array(dtype=scalar),
+    ):
+        """A_i = sum phi_i^2 and the tissue sums sum(phi^2), Q (and sum(phi) for output)."""
+        i, r, t = wp.tid()
+        Ly = sum_phi2.shape[0]
+        Lx = sum_phi2.shape[1]
+        y = wrap_once(origin[i, 1] + r, Ly)
+        c2 = wp.cos(scalar(2.0) * theta[i])
+        s2 = wp.sin(scalar(2.0) * theta[i])
+        a = scalar(0.0)
+        for k in range(nloop):
+            c = t * nloop + k
+            p = phi[i, r, c]
+            x = wrap_once(origin[i, 0] + c, Lx)
+            wp.atomic_add(sum_phi2, y, x, p * p)
+            if wp.static(terms.nematic):
+                wp.atomic_add(Qxx, y, x, p * c2)
+                wp.atomic_add(Qxy, y, x, p * s2)
+            if wp.static(terms.diagnostics):
+                wp.atomic_add(sum_phi, y, x, p)
+            a += p * p
+        wp.atomic_add(area, i, a)
+
+    @wp.kernel(module="unique")
+    def tissue_velocity(
+        phi: wp.array3d(dtype=scalar),
+        origin: wp.array2d(dtype=wp.int32),
+        force: wp.array2d(dtype=scalar),
+        inv_xi: scalar,
+        nloop: int,
+        vx: wp.array2d(dtype=scalar),
+        vy: wp.array2d(dtype=scalar),
+    ):
+        """v(x) = sum_i phi_i v_i with v_i = F_i / xi of this same evaluation."""
+        i, r, t = wp.tid()
+        Ly = vx.shape[0]
+        Lx = vx.shape[1]
+        y = wrap_once(origin[i, 1] + r, Ly)
+        ux = force[i, 0] * inv_xi
+        uy = force[i, 1] * inv_xi
+        for k in range(nloop):
+            c = t * nloop + k
+            p = phi[i, r, c]
+            x = wrap_once(origin[i, 0] + c, Lx)
+            wp.atomic_add(vx, y, x, p * ux)
+            wp.atomic_add(vy, y, x, p * uy)
+
+    @wp.kernel(module="unique")
+    def tissue_stress(
+        pressure: wp.array2d(dtype=scalar),
+        Qxx: wp.array2d(dtype=scalar),
+        Qxy: wp.array2d(dtype=scalar),
+        zeta: scalar,
+        sxx: wp.array2d(dtype=scalar),
+        sxy: wp.array2d(dtype=scalar),
+        syy: wp.array2d(dtype=scalar),
+    ):
+        """sigma = -P I - zeta Q, per lattice site."""
+        y, x = wp.tid()
+        p = pressure[y, x]
+        sxx[y, x] = -p - zeta * Qxx[y, x]
+        sxy[y, x] = -zeta * Qxy[y, x]
+        syy[y, x] = -p + zeta * Qxx[y, x]
+
+    return tissue_sums, tissue_velocity, tissue_stress

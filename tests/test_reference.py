@@ -1,0 +1,61 @@
+"""The Warp engine against the independent NumPy reference: same discrete equations, same numbers."""
+
+import numpy as np
+import pytest
+
+import warpcell
+from conftest import ACTIVE
+from reference import Reference
+
+
+def _run_both(phi, theta, params, device, dtype, steps):
+    sim = warpcell.Simulation.from_fields(phi, theta, params, device=device, dtype=dtype)
+    ref = Reference(phi, theta, sim.state.origin.numpy(), sim.state.patch, params, nine_point=params.get("stencil") == "9pt")
+    origin0 = ref.origin.copy()
+    for _ in range(steps):
+        ref.step(params["dt"], params.get("integrator", "heun"))
+    sim.step(steps)
+    return sim, ref, origin0
+
+
+def _rel(a, b):
+    return np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300)
+
+
+@pytest.mark.parametrize("dtype,tol", [("float64", 1e-10), ("float32", 1e-4)])
+@pytest.mark.parametrize("integrator", ["heun", "euler"])
+def test_matches_reference(active_start, device, dtype, tol, integrator):
+    phi, theta = active_start
+    params = {**ACTIVE, "integrator": integrator}
+    sim, ref, origin0 = _run_both(phi, theta, params, device, dtype, steps=30)
+    assert np.any(ref.origin != origin0), "the scene should move some patches across nodes"
+    np.testing.assert_array_equal(sim.state.origin.numpy(), ref.origin)
+    assert _rel(sim.cell_fields(), ref.phi) < tol
+    assert _rel(sim.theta, ref.theta) < tol
+    _, _, extras = ref.rates(ref.phi, ref.theta)
+    cells = sim.cell_series()
+    for name, ref_name in [("vx", "vx_c"), ("vy", "vy_c"), ("tau", "tau"), ("omega", "omega"), ("area", "area")]:
+        assert _rel(cells[name], extras[ref_name]) < 10 * tol, name
+    fields = sim.tissue_fields()
+    for name in ("pressure", "Qxx", "Qxy", "vx", "vy", "phi_sum"):
+        assert _rel(fields[name], extras[name]) < 10 * tol, name
+    zeta = params["zeta"]
+    np.testing.assert_allclose(fields["sigma_xx"], -extras["pressure"] - zeta * extras["Qxx"], atol=10 * tol)
+    np.testing.assert_allclose(fields["sigma_xy"], -zeta * extras["Qxy"], atol=10 * tol)
+
+
+def test_nine_point_stencil_matches_reference(active_start, device):
+    phi, theta = active_start
+    params = {**ACTIVE, "stencil": "9pt"}
+    sim, ref, _ = _run_both(phi, theta, params, device, "float64", steps=10)
+    assert _rel(sim.cell_fields(), ref.phi) < 1e-10
+
+
+def test_zero_coefficients_compile_out_and_agree(active_start, device):
+    """Each term off in turn: the specialised kernels still match the reference with that coefficient 0."""
+    phi, theta = active_start
+    for off in ("zeta", "K", "J", "kappa", "mu"):
+        params = {**ACTIVE, off: 0.0}
+        sim, ref, _ = _run_both(phi, theta, params, device, "float64", steps=5)
+        assert _rel(sim.cell_fields(), ref.phi) < 1e-10, off
+        assert _rel(sim.theta + 1, ref.theta + 1) < 1e-10, off

@@ -1,0 +1,229 @@
+"""The simulation: a model, a state, a stepper, runtime checks and a list of callbacks.
+
+``Simulation.step(n)`` advances the state (checking its health every ``check_every`` steps);
+``Simulation.run(...)`` also calls the output writers and checkpointers registered as callbacks.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Callable, Mapping
+
+import numpy as np
+
+from warpcell import initial
+from warpcell.device import resolve_device, resolve_dtype
+from warpcell.errors import ParameterError
+from warpcell.monitor import diagnose_health
+from warpcell.parameters import ModelParameters, Numerics, from_mapping
+from warpcell.state import State
+from warpcell.stepper import Stepper
+
+TISSUE_FIELDS = ("phi_sum", "Qxx", "Qxy", "vx", "vy", "pressure", "sigma_xx", "sigma_xy", "sigma_yy")
+CELL_SERIES = ("x", "y", "area", "theta", "vx", "vy", "Fx", "Fy", "tau", "omega")
+
+
+def _precision(dtype, numerics: Numerics) -> str:
+    if dtype is None:
+        return numerics.precision
+    name = getattr(dtype, "__name__", None) or str(dtype)
+    name = np.dtype(name).name if name in ("float32", "float64") or isinstance(dtype, type) and issubclass(dtype, np.floating) else name
+    if name not in ("float32", "float64"):
+        raise ParameterError(f"dtype {dtype!r} is not allowed: use 'float32' or 'float64'")
+    return name
+
+
+def periodic_centres(phi: np.ndarray, Lx: int, Ly: int) -> np.ndarray:
+    """Circular-mean centres (x, y) of full-lattice fields (N, Ly, Lx), weighted by phi."""
+    ax = 2 * np.pi * np.arange(Lx) / Lx
+    ay = 2 * np.pi * np.arange(Ly) / Ly
+    wx, wy = phi.sum(axis=1), phi.sum(axis=2)  # (N, Lx), (N, Ly)
+    cx = np.arctan2(wx @ np.sin(ax), wx @ np.cos(ax)) * Lx / (2 * np.pi)
+    cy = np.arctan2(wy @ np.sin(ay), wy @ np.cos(ay)) * Ly / (2 * np.pi)
+    return np.stack([cx % Lx, cy % Ly], axis=1)
+
+
+class Simulation:
+    """A monolayer of N cells on an Lx x Ly periodic lattice, advanced on one Warp device."""
+
+    def __init__(self, model: ModelParameters, numerics: Numerics, state: State, device, scalar):
+        self.model, self.numerics, self.state = model, numerics, state
+        self.device, self.scalar = device, scalar
+        self.stepper = Stepper(model, numerics, state.n_cells, state.patch, state.Lx, state.Ly, scalar, device)
+        self.callbacks: list[tuple[int, Callable[["Simulation"], Any]]] = []
+        self._diag_cache: tuple[int, dict] | None = None
+
+    # -- construction --------------------------------------------------------------------------
+    @classmethod
+    def from_patches(cls, phi, origin, theta, model, numerics, Lx, Ly, *, device=None, step=0, time=0.0):
+        """Start from per-cell patches (N, P, P) with origins (N, 2) = (x0, y0): the internal layout."""
+        device = resolve_device(device) if not hasattr(device, "is_cpu") else device
+        scalar, np_dtype = resolve_dtype(numerics.precision)
+        phi = np.asarray(phi)
+        N, P = phi.shape[0], phi.shape[1]
+        _check_lattice(N, P, Lx, Ly)
+        state = State.from_numpy(phi.astype(np_dtype), np.asarray(theta, dtype=np_dtype), origin, Lx, Ly,
+                                 scalar=scalar, device=device, step=step, time=time)
+        return cls(model, numerics, state, device, scalar)
+
+    @classmethod
+    def from_fields(cls, phi, theta, params: Mapping[str, Any], *, device=None, dtype=None) -> "Simulation":
+        """Start from per-cell fields on the full lattice, shape (N, Ly, Lx) (e.g. segmented microscopy),
+        and angles theta (N,).  ``params``: config names of MODEL.md §1 plus ``dt``, ``integrator``, ..."""
+        model, numerics = from_mapping(params)
+        numerics = Numerics(**{**numerics.__dict__, "precision": _precision(dtype, numerics)})
+        phi = np.asarray(phi, dtype=np.float64)
+        theta = np.asarray(theta, dtype=np.float64).reshape(-1)
+        if phi.ndim != 3 or phi.shape[0] < 1:
+            raise ParameterError(f"phi must have shape (N, Ly, Lx) with N >= 1, got {phi.shape}")
+        N, Ly, Lx = phi.shape
+        if theta.shape != (N,):
+            raise ParameterError(f"theta must have shape ({N},) to match phi, got {theta.shape}")
+        if not (np.all(np.isfinite(phi)) and np.all(np.isfinite(theta))):
+            raise ParameterError("phi and theta must be finite")
+        P = numerics.patch_size(model)
+        _check_lattice(N, P, Lx, Ly)
+        half = P // 2
+        node = np.floor(periodic_centres(phi, Lx, Ly) + 0.5).astype(np.int64)
+        origin = np.stack([(node[:, 0] - half) % Lx, (node[:, 1] - half) % Ly], axis=1)
+        patches = np.empty((N, P, P))
+        for i, (x0, y0) in enumerate(origin):
+            rows, cols = (y0 + np.arange(P)) % Ly, (x0 + np.arange(P)) % Lx
+            patches[i] = phi[i][np.ix_(rows, cols)]
+            outside = phi[i].copy()
+            outside[np.ix_(rows, cols)] = 0.0
+            if np.max(np.abs(outside)) > numerics.edge_max:
+                raise ParameterError(
+                    f"cell {i} does not fit in its {P}x{P} patch (max |phi| outside = {np.max(np.abs(outside)):.3g}); "
+                    f"set a larger odd 'patch'"
+                )
+        return cls.from_patches(patches, origin, theta, model, numerics, Lx, Ly, device=device)
+
+    @classmethod
+    def seeded(cls, N: int, Lx: int, Ly: int, params: Mapping[str, Any], *, init: str = "random", seed: int = 1,
+               random_angles: bool = False, device=None, dtype=None) -> "Simulation":
+        """Sharp discs of radius max(R/2, 4) placed at random (or on a triangular lattice), directors along x
+        unless ``random_angles`` (MODEL.md §7).  Call ``relax`` next."""
+        model, numerics = from_mapping(params)
+        numerics = Numerics(**{**numerics.__dict__, "precision": _precision(dtype, numerics)})
+        if not (isinstance(N, int) and N >= 1):
+            raise ParameterError(f"N = {N!r} is not allowed: it must be an integer >= 1")
+        P = numerics.patch_size(model)
+        _check_lattice(N, P, Lx, Ly)
+        r0 = initial.initial_radius(model.R)
+        if N * math.pi * r0 * r0 > Lx * Ly:
+            raise ParameterError(f"{N} cells of starting radius {r0:g} do not fit on a {Lx}x{Ly} lattice; use fewer cells or a larger lattice")
+        if init == "random":
+            centres = initial.random_centres(N, Lx, Ly, seed)
+        elif init == "triangular":
+            centres = initial.triangular_centres(N, Lx, Ly)
+        else:
+            raise ParameterError(f"init = {init!r} is not allowed: use 'random' or 'triangular'")
+        phi, origin = initial.disc_patches(centres, r0, P, Lx, Ly)
+        rng = np.random.default_rng([seed, 1])
+        theta = rng.uniform(-np.pi / 2, np.pi / 2, N) if random_angles else np.zeros(N)
+        return cls.from_patches(phi, origin, theta, model, numerics, Lx, Ly, device=device)
+
+    def relax(self, t_relax: float) -> None:
+        """Passive relaxation (zeta = K = J = 0) for t_relax time units with the same integrator; the clock
+        then restarts at 0 (the paper counts its run after the relaxation)."""
+        steps = round(t_relax / self.numerics.dt)
+        if steps <= 0:
+            return
+        passive = Stepper(self.model.passive(), self.numerics, self.state.n_cells, self.state.patch,
+                          self.state.Lx, self.state.Ly, self.scalar, self.device)
+        self._advance(passive, steps, passive.model)
+        self.state.step, self.state.time = 0, 0.0
+        self._diag_cache = None
+
+    # -- time stepping -------------------------------------------------------------------------
+    def step(self, n: int = 1) -> None:
+        """Advance n time steps, checking the cells' health every ``check_every`` steps and at the end."""
+        self._advance(self.stepper, int(n), self.model)
+
+    def _advance(self, stepper: Stepper, n: int, model: ModelParameters) -> None:
+        every = self.numerics.check_every
+        while n > 0:
+            k = min(n, every - self.state.step % every)
+            stepper.step(self.state, k)
+            n -= k
+            if self.state.step % every == 0 or n == 0:
+                diagnose_health(stepper.health(self.state), model, self.numerics, self.state.step, self.state.time)
+        self._diag_cache = None
+
+    def add_callback(self, callback: Callable[["Simulation"], Any], every: int) -> None:
+        """Call ``callback(sim)`` whenever the step count is a multiple of ``every`` during ``run``."""
+        if not (isinstance(every, int) and every >= 1):
+            raise ParameterError(f"callback interval {every!r} must be an integer number of steps >= 1")
+        self.callbacks.append((every, callback))
+
+    def run(self, steps: int) -> None:
+        """Advance ``steps`` steps, calling each callback on its interval (after a passed health check)."""
+        target = self.state.step + int(steps)
+        while self.state.step < target:
+            nxt = min([target] + [self.state.step + every - self.state.step % every for every, _ in self.callbacks])
+            self.step(nxt - self.state.step)
+            for every, callback in self.callbacks:
+                if self.state.step % every == 0:
+                    callback(self)
+
+    # -- what users read -----------------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        return self.state.time
+
+    @property
+    def step_count(self) -> int:
+        return self.state.step
+
+    @property
+    def n_cells(self) -> int:
+        return self.state.n_cells
+
+    @property
+    def theta(self) -> np.ndarray:
+        return self.state.theta.numpy().copy()
+
+    @property
+    def velocity(self) -> np.ndarray:
+        """Cell velocities v_i = F_i / xi at the current state, shape (N, 2)."""
+        d = self._diagnostics()
+        return np.stack([d["cells"]["vx"], d["cells"]["vy"]], axis=1)
+
+    def cell_fields(self) -> np.ndarray:
+        """Every phi_i on the full lattice, shape (N, Ly, Lx)."""
+        return self.state.cell_fields()
+
+    def tissue_fields(self) -> dict[str, np.ndarray]:
+        """Tissue fields (Ly, Lx) at the current state: sum(phi), Q, v, pressure and the stress sigma."""
+        return dict(self._diagnostics()["fields"])
+
+    def cell_series(self) -> dict[str, np.ndarray]:
+        """Per-cell values (N,) at the current state: centre, area, theta, velocity, force, torques."""
+        return dict(self._diagnostics()["cells"])
+
+    def _diagnostics(self) -> dict:
+        if self._diag_cache and self._diag_cache[0] == self.state.step:
+            return self._diag_cache[1]
+        ws = self.stepper.diagnose(self.state)
+        m = self.model
+        sums = ws.centre_sums.numpy().astype(np.float64)
+        Lx, Ly = self.state.Lx, self.state.Ly
+        cx = (np.arctan2(sums[:, 1], sums[:, 0]) * Lx / (2 * np.pi)) % Lx
+        cy = (np.arctan2(sums[:, 3], sums[:, 2]) * Ly / (2 * np.pi)) % Ly
+        force = ws.force.numpy()
+        fields = dict(phi_sum=ws.sum_phi, Qxx=ws.Qxx, Qxy=ws.Qxy, vx=ws.vx, vy=ws.vy, pressure=ws.pressure,
+                      sigma_xx=ws.sxx, sigma_xy=ws.sxy, sigma_yy=ws.syy)
+        cells = dict(x=cx, y=cy, area=ws.area.numpy(), theta=self.state.theta.numpy(), vx=force[:, 0] / m.xi,
+                     vy=force[:, 1] / m.xi, Fx=force[:, 0], Fy=force[:, 1], tau=ws.torque.numpy(), omega=ws.omega.numpy())
+        out = {"fields": {k: v.numpy().copy() for k, v in fields.items()}, "cells": {k: np.array(v) for k, v in cells.items()}}
+        self._diag_cache = (self.state.step, out)
+        return out
+
+
+def _check_lattice(N: int, P: int, Lx: int, Ly: int) -> None:
+    for name, L in (("Lx", Lx), ("Ly", Ly)):
+        if not (isinstance(L, (int, np.integer)) and L >= 1):
+            raise ParameterError(f"{name} = {L!r} is not allowed: it must be a positive integer")
+    if P > min(Lx, Ly):
+        raise ParameterError(f"the {Lx}x{Ly} lattice is too small for {P}x{P} patches; enlarge the lattice or set a smaller odd 'patch'")

@@ -1,0 +1,186 @@
+"""The stepper: one evaluation of the rates (MODEL.md §4) and the explicit time steps built on it (§5).
+
+All buffers are allocated once, so a whole step is a fixed sequence of launches; on CUDA it is
+recorded once as a CUDA graph and replayed.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import warp as wp
+
+from warpcell.kernels import checks, forces, free_energy, patches, rates, tissue
+from warpcell.parameters import ModelParameters, Numerics
+from warpcell.state import State
+
+
+class _Kernels:
+    """One specialised build of every stage for a term set, stencil and scalar type."""
+
+    def __init__(self, scalar, terms, nine_point: bool):
+        self.terms = terms
+        self.tissue_sums, self.tissue_velocity, self.tissue_stress = tissue.build(scalar, terms)
+        self.free_energy = free_energy.build(scalar, terms, nine_point)
+        self.force_and_torque, self.vorticity_torque = forces.build(scalar, terms, nine_point)
+        self.phase_rate, self.angle_rate = rates.build(scalar, terms, nine_point)
+
+    def all(self):
+        return [v for v in vars(self).values() if isinstance(v, wp.Kernel)]
+
+
+class Workspace:
+    """Scratch arrays of one stepper: tissue fields, per-cell integrals and the integrator's stages."""
+
+    def __init__(self, N: int, P: int, Lx: int, Ly: int, scalar, device):
+        def lattice():
+            return wp.zeros((Ly, Lx), dtype=scalar, device=device)
+
+        def patches_():
+            return wp.zeros((N, P, P), dtype=scalar, device=device)
+
+        def cells(*shape):
+            return wp.zeros((N, *shape), dtype=scalar, device=device)
+
+        self.sum_phi2, self.sum_phi, self.Qxx, self.Qxy = lattice(), lattice(), lattice(), lattice()
+        self.pressure, self.vx, self.vy = lattice(), lattice(), lattice()
+        self.sxx, self.sxy, self.syy = lattice(), lattice(), lattice()
+        self.area, self.force, self.torque, self.omega = cells(), cells(2), cells(), cells()
+        self.dF = patches_()
+        self.k1_phi, self.k2_phi, self.phi_star, self.phi_next = patches_(), patches_(), patches_(), patches_()
+        self.k1_theta, self.k2_theta, self.theta_star = cells(), cells(), cells()
+        self.centre_sums = cells(4)
+        self.centre = cells(2)
+        self.shift = wp.zeros((N, 2), dtype=wp.int32, device=device)
+        self.health = cells(5)
+
+
+class Stepper:
+    """Advances a ``State`` by whole time steps with Heun (default) or explicit Euler."""
+
+    def __init__(self, model: ModelParameters, numerics: Numerics, N: int, P: int, Lx: int, Ly: int, scalar, device):
+        self.model, self.numerics = model, numerics
+        self.N, self.P, self.Lx, self.Ly = N, P, Lx, Ly
+        self.scalar, self.device = scalar, device
+        nine = numerics.stencil == "9pt"
+        self.kernels = _Kernels(scalar, model.terms(), nine)
+        self.diagnostic_kernels = _Kernels(scalar, model.terms(diagnostics=True), nine)
+        self.euler_update, self.heun_update = rates.build_updates(scalar)
+        self.centre_sums, self.recentre, self.shift_patches = patches.build(scalar)
+        self.cell_health = checks.build(scalar)
+        self.ws = Workspace(N, P, Lx, Ly, scalar, device)
+        # Serial CPU threads pay a per-thread cost: there each thread walks a whole patch row.
+        self.nloop = P if device.is_cpu else 1
+        self.node_dim = (N, P, P // self.nloop)
+        self._graph = None
+        self._graph_state = None
+
+    # -- one evaluation of the rates -------------------------------------------------------------
+    def evaluate(self, phi, theta, origin, k_phi, k_theta, kernels=None):
+        """Rates k_phi, k_theta of the state (phi, theta); every quantity from this same state."""
+        k = kernels or self.kernels
+        t, ws, m, dev, s = k.terms, self.ws, self.model, self.device, self.scalar
+        dim, nloop = self.node_dim, self.nloop
+        ws.sum_phi2.zero_()
+        ws.area.zero_()
+        if t.nematic:
+            ws.Qxx.zero_()
+            ws.Qxy.zero_()
+        if t.diagnostics:
+            ws.sum_phi.zero_()
+        wp.launch(k.tissue_sums, dim, [phi, theta, origin, nloop], [ws.sum_phi2, ws.sum_phi, ws.Qxx, ws.Qxy, ws.area], device=dev)
+        if t.repulsion:
+            ws.pressure.zero_()
+        wp.launch(
+            k.free_energy,
+            dim,
+            [phi, origin, ws.area, ws.sum_phi2, nloop, s(8 * m.gamma / m.lambda_), s(2 * m.gamma * m.lambda_),
+             s(4 * m.mu / m.A0), s(1 / m.A0), s(2 * m.kappa / m.lambda_)],
+            [ws.dF, ws.pressure],
+            device=dev,
+        )
+        if t.force or t.torque:
+            ws.force.zero_()
+            ws.torque.zero_()
+            wp.launch(
+                k.force_and_torque,
+                dim,
+                [phi, theta, origin, ws.pressure, ws.Qxx, ws.Qxy, nloop, s(m.zeta), s(1 / m.lambda_)],
+                [ws.force, ws.torque],
+                device=dev,
+            )
+        if t.vorticity_torque:
+            ws.vx.zero_()
+            ws.vy.zero_()
+            ws.omega.zero_()
+            wp.launch(k.tissue_velocity, dim, [phi, origin, ws.force, s(1 / m.xi), nloop], [ws.vx, ws.vy], device=dev)
+            wp.launch(k.vorticity_torque, dim, [phi, origin, ws.vx, ws.vy, nloop], [ws.omega], device=dev)
+        wp.launch(k.phase_rate, dim, [phi, ws.dF, ws.force, s(1 / m.xi), nloop], [k_phi], device=dev)
+        wp.launch(k.angle_rate, self.N, [ws.torque, ws.omega, s(m.K), s(m.J)], [k_theta], device=dev)
+
+    # -- time steps ------------------------------------------------------------------------------
+    def _launch_step(self, state: State):
+        ws, dev, dt = self.ws, self.device, self.scalar(self.numerics.dt)
+        phi, theta, origin = state.phi, state.theta, state.origin
+        n_phi, n_theta = phi.size, self.N
+        flat = lambda a: a.flatten()  # noqa: E731  (views, no copies)
+        self.evaluate(phi, theta, origin, ws.k1_phi, ws.k1_theta)
+        if self.numerics.integrator == "heun":
+            wp.launch(self.euler_update, n_phi, [flat(phi), flat(ws.k1_phi), dt], [flat(ws.phi_star)], device=dev)
+            wp.launch(self.euler_update, n_theta, [theta, ws.k1_theta, dt], [ws.theta_star], device=dev)
+            self.evaluate(ws.phi_star, ws.theta_star, origin, ws.k2_phi, ws.k2_theta)
+            half = self.scalar(0.5 * self.numerics.dt)
+            wp.launch(self.heun_update, n_phi, [flat(phi), flat(ws.k1_phi), flat(ws.k2_phi), half], [flat(ws.phi_next)], device=dev)
+            wp.launch(self.heun_update, n_theta, [theta, ws.k1_theta, ws.k2_theta, half], [theta], device=dev)
+        else:
+            wp.launch(self.euler_update, n_phi, [flat(phi), flat(ws.k1_phi), dt], [flat(ws.phi_next)], device=dev)
+            wp.launch(self.euler_update, n_theta, [theta, ws.k1_theta, dt], [theta], device=dev)
+        self.move_patches(ws.phi_next, origin, phi)
+
+    def move_patches(self, src, origin, dst):
+        """Recentre every patch on its cell's periodic centre of mass, by whole nodes (src -> dst)."""
+        ws, dev = self.ws, self.device
+        ws.centre_sums.zero_()
+        wp.launch(self.centre_sums, self.node_dim, [src, origin, self.Lx, self.Ly, self.nloop], [ws.centre_sums], device=dev)
+        wp.launch(self.recentre, self.N, [ws.centre_sums, self.Lx, self.Ly, self.P // 2], [origin, ws.shift, ws.centre], device=dev)
+        wp.launch(self.shift_patches, self.node_dim, [src, ws.shift, self.nloop], [dst], device=dev)
+
+    def step(self, state: State, n: int = 1):
+        """Advance ``state`` by n full steps (a CUDA graph replay per step on the GPU)."""
+        if self.device.is_cuda:
+            if self._graph is None or self._graph_state is not state:
+                self._capture(state)
+            for _ in range(n):
+                wp.capture_launch(self._graph)
+        else:
+            for _ in range(n):
+                self._launch_step(state)
+        state.step += n
+        state.time = state.step * self.numerics.dt
+
+    def _capture(self, state: State):
+        for kernel in self.kernels.all() + [self.euler_update, self.heun_update, self.centre_sums, self.recentre, self.shift_patches]:
+            kernel.module.load(self.device)
+        with wp.ScopedCapture(device=self.device) as capture:
+            self._launch_step(state)
+        self._graph, self._graph_state = capture.graph, state
+
+    # -- output and health ---------------------------------------------------------------------
+    def diagnose(self, state: State) -> Workspace:
+        """Evaluate every output quantity (all terms, stress included) at the current state."""
+        ws = self.ws
+        self.evaluate(state.phi, state.theta, state.origin, ws.k1_phi, ws.k1_theta, kernels=self.diagnostic_kernels)
+        wp.launch(
+            self.diagnostic_kernels.tissue_stress,
+            (self.Ly, self.Lx),
+            [ws.pressure, ws.Qxx, ws.Qxy, self.scalar(self.model.zeta)],
+            [ws.sxx, ws.sxy, ws.syy],
+            device=self.device,
+        )
+        ws.centre_sums.zero_()
+        wp.launch(self.centre_sums, self.node_dim, [state.phi, state.origin, self.Lx, self.Ly, self.nloop], [ws.centre_sums], device=self.device)
+        return ws
+
+    def health(self, state: State) -> np.ndarray:
+        """Per cell: [non-finite count, min phi, max phi, max |phi| on the patch edge, sum phi^2]."""
+        wp.launch(self.cell_health, self.N, [state.phi, state.theta], [self.ws.health], device=self.device)
+        return self.ws.health.numpy()
