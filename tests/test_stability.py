@@ -1,0 +1,74 @@
+"""Blow-ups stop with a clear StabilityError; impossible parameters fail before anything runs."""
+
+import numpy as np
+import pytest
+
+import warpcell
+from warpcell.errors import ParameterError, StabilityError
+from test_physics import PASSIVE, disc
+
+
+def test_dt_far_too_large_raises_stability_error(device):
+    # 1/(8 gamma lambda) = 0.625 here; dt = 5 is 8x that.
+    sim = warpcell.Simulation.from_fields(disc(64, (32, 32), 8)[None], [0.0], {**PASSIVE, "dt": 5.0}, device=device)
+    with pytest.raises(StabilityError) as err:
+        sim.step(200)
+    msg = str(err.value)
+    assert "cell 0" in msg and "step" in msg and "dt" in msg and "\n" not in msg
+    assert err.value.cell == 0 and 0 < err.value.step <= 200
+    assert err.value.step % sim.numerics.check_every == 0  # caught within one check interval
+
+
+def test_stable_dt_does_not_raise(device):
+    sim = warpcell.Simulation.from_fields(disc(64, (32, 32), 8)[None], [0.0], {**PASSIVE, "dt": 0.4}, device=device)
+    sim.step(200)
+    assert np.all(np.isfinite(sim.cell_fields()))
+
+
+def test_papers_mu_dissolves_a_cell_and_is_reported(device):
+    """MODEL.md §7: with mu = 0.03 a lone passive cell dissolves within 100-200 time units."""
+    sim = warpcell.Simulation.from_fields(disc(64, (32, 32), 8)[None], [0.0], {**PASSIVE, "mu": 0.03}, device=device)
+    with pytest.raises(StabilityError, match="dissolved.*mu = 0.03"):
+        sim.step(1500)
+    assert sim.time <= 300
+
+
+def test_cell_leaving_its_patch_is_reported(device):
+    sim = warpcell.Simulation.from_fields(disc(64, (32, 32), 8)[None], [0.0], {**PASSIVE, "patch": 19}, device=device)
+    with pytest.raises(StabilityError, match="patch edge"):
+        sim.step(50)
+
+
+@pytest.mark.parametrize(
+    "params,match",
+    [
+        ({"R": -1.0}, "R = -1"),
+        ({"lambda": 0.0}, "lambda = 0"),
+        ({"dt": 0.0}, "dt = 0"),
+        ({"dt": -0.1}, "dt = -0.1"),
+        ({"xi": 0.0}, "xi"),
+        ({"gamma": float("nan")}, "finite"),
+        ({"integrator": "rk4"}, "integrator"),
+        ({"patch": 20}, "odd"),
+        ({"lamda": 2.0}, "did you mean 'lambda'"),
+    ],
+)
+def test_bad_parameters_fail_before_running(params, match):
+    with pytest.raises(ParameterError, match=match):
+        warpcell.Simulation.seeded(4, 64, 64, {**PASSIVE, **params}, device="cpu")
+
+
+def test_lattice_too_small_for_patch():
+    with pytest.raises(ParameterError, match="too small"):
+        warpcell.Simulation.seeded(1, 32, 32, PASSIVE, device="cpu")  # P = 41 > 32
+
+
+def test_more_cells_than_fit():
+    with pytest.raises(ParameterError, match="do not fit"):
+        warpcell.Simulation.seeded(200, 64, 64, PASSIVE, device="cpu")
+
+
+def test_cell_mask_larger_than_patch_is_rejected():
+    phi = disc(100, (50, 50), 30)[None]
+    with pytest.raises(ParameterError, match="does not fit in its"):
+        warpcell.Simulation.from_fields(phi, [0.0], PASSIVE, device="cpu")
