@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import warp as wp
 
-wp.config.quiet = True
+wp.config.log_level = 30  # warnings only: no init banner or module-load lines
 
 
 @pytest.fixture(scope="session")

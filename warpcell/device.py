@@ -10,7 +10,7 @@ from warpcell.errors import ParameterError
 _DTYPES = {"float32": (wp.float32, np.float32), "float64": (wp.float64, np.float64)}
 
 
-def resolve_device(name: str | None = None) -> wp.context.Device:
+def resolve_device(name: str | None = None):
     """``None``/``"auto"`` picks the first CUDA device if there is one, else the CPU."""
     wp.init()
     if name in (None, "auto"):

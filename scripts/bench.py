@@ -1,0 +1,97 @@
+"""Throughput of the stepper: steps/s, evaluations/s and patch-node evaluations/s for N cells at the
+paper's density (896 cells on 400 x 400), with the achieved bandwidth beside the card's copy bandwidth.
+
+    python scripts/bench.py --device cuda --cells 896 14336 100352 --csv out/bench.csv
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import sys
+import time
+
+import numpy as np
+import warp as wp
+
+wp.config.log_level = 30  # warnings only: no init banner or module-load lines
+
+import warpcell  # noqa: E402
+
+PAPER = {"R": 8.0, "lambda": 4.0, "gamma": 0.05, "mu": 3.0, "kappa": 0.2, "xi": 1.0,
+         "zeta": 0.01, "K": 2e-5, "J": 4e-3, "dt": 0.2}
+
+
+def copy_bandwidth(device, nbytes=1 << 30) -> float:
+    """Device-to-device copy bandwidth in bytes/s (read + write), the roofline's ceiling."""
+    n = nbytes // 4
+    a = wp.full(n, 1.0, dtype=wp.float32, device=device)
+    b = wp.empty(n, dtype=wp.float32, device=device)
+    wp.copy(b, a)
+    wp.synchronize_device(device)
+    reps = 20 if device.is_cuda else 2
+    t = time.perf_counter()
+    for _ in range(reps):
+        wp.copy(b, a)
+    wp.synchronize_device(device)
+    return 2 * nbytes * reps / (time.perf_counter() - t)
+
+
+def min_bytes_per_step(N, P, L, itemsize, evaluations) -> float:
+    """Fewest bytes a step can move: per evaluation, read phi and write its rate on every patch node
+    (N P^2 each), and write then read once each tissue field it needs (sum phi^2, Qxx, Qxy, P, vx, vy)."""
+    return evaluations * itemsize * (2 * N * P * P + 2 * 6 * L * L)
+
+
+def bench(n_cells: int, device: str, steps: int, precision: str, integrator: str):
+    L = int(round(400 * math.sqrt(n_cells / 896)))
+    params = {**PAPER, "precision": precision, "integrator": integrator}
+    sim = warpcell.Simulation.seeded(n_cells, L, L, params, seed=1, device=device)
+    sim.relax(1.0)  # compiles the passive kernels and smooths the sharp discs
+    sim.step(sim.numerics.check_every)  # compiles the active kernels, records the CUDA graph
+    wp.synchronize_device(sim.device)
+    t = time.perf_counter()
+    sim.step(steps)
+    wp.synchronize_device(sim.device)
+    elapsed = time.perf_counter() - t
+    P = sim.state.patch
+    evals = 2 if integrator == "heun" else 1
+    sps = steps / elapsed
+    nbytes = min_bytes_per_step(n_cells, P, L, 4 if precision == "float32" else 8, evals)
+    return dict(cells=n_cells, L=L, P=P, device=str(sim.device), precision=precision, integrator=integrator,
+                steps=steps, seconds=elapsed, steps_per_s=sps, evals_per_s=sps * evals,
+                node_evals_per_s=sps * evals * n_cells * P * P, min_GB_per_step=nbytes / 1e9,
+                achieved_GBps=nbytes * sps / 1e9, time_units_per_s=sps * sim.numerics.dt)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--device", default="auto")
+    ap.add_argument("--cells", type=int, nargs="+", default=[896])
+    ap.add_argument("--steps", type=int, default=200)
+    ap.add_argument("--precision", default="float32")
+    ap.add_argument("--integrator", default="heun")
+    ap.add_argument("--csv", default=None)
+    args = ap.parse_args(argv)
+    dev = warpcell.device.resolve_device(args.device)
+    bw = copy_bandwidth(dev)
+    print(f"warp {wp.__version__}, device {dev} ({dev.name}), copy bandwidth {bw / 1e9:.0f} GB/s", flush=True)
+    rows = []
+    for n in args.cells:
+        r = bench(n, args.device, args.steps, args.precision, args.integrator)
+        r["roofline_fraction"] = r["achieved_GBps"] * 1e9 / bw
+        rows.append(r)
+        print(f"N={r['cells']:>8} L={r['L']:>6} P={r['P']} steps/s={r['steps_per_s']:10.1f} "
+              f"node-evals/s={r['node_evals_per_s']:.3e} GB/s={r['achieved_GBps']:8.1f} "
+              f"({100 * r['roofline_fraction']:.1f}% of copy) time-units/s={r['time_units_per_s']:.1f}", flush=True)
+    if args.csv:
+        with open(args.csv, "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=list(rows[0]))
+            w.writeheader()
+            w.writerows(rows)
+    return rows
+
+
+if __name__ == "__main__":
+    sys.exit(main() and 0)
