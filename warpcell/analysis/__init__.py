@@ -1,6 +1,10 @@
 """Observables of the paper on numpy fields (periodic boxes throughout)."""
 
+from .averaging import DefectAverage, defect_averaged_fields
 from .coarse import coarse_grain
+from .flow import (divergence, okubo_weiss, radial_correlation, v_rms, vortex_areas,
+                   vorticity, vorticity_correlation, vorticity_length)
+from .gaps import cell_area_distribution, empty_fraction, gap_areas
 from .lattice import ddx, ddy, label_periodic, minimum_image, region_areas
 from .nematic import bend_splay, bend_splay_density, director
 from .topology import Defects, defects, winding
@@ -8,6 +12,10 @@ from .tracking import (Track, defect_density, defect_speeds, diffusion_exponent,
                        msd_from_creation, pair_creation_rate, track_defects)
 
 __all__ = [
+    "DefectAverage", "defect_averaged_fields",
+    "divergence", "okubo_weiss", "radial_correlation", "v_rms", "vortex_areas", "vorticity",
+    "vorticity_correlation", "vorticity_length",
+    "cell_area_distribution", "empty_fraction", "gap_areas",
     "coarse_grain",
     "ddx", "ddy", "label_periodic", "minimum_image", "region_areas",
     "bend_splay", "bend_splay_density", "director",
