@@ -7,6 +7,7 @@ from .flow import (divergence, okubo_weiss, radial_correlation, v_rms, vortex_ar
 from .gaps import cell_area_distribution, empty_fraction, gap_areas
 from .lattice import ddx, ddy, label_periodic, minimum_image, region_areas
 from .nematic import bend_splay, bend_splay_density, director
+from .plotting import plot_flow, plot_nematic, plot_phi, write_movie
 from .topology import Defects, defects, winding
 from .tracking import (Track, defect_density, defect_speeds, diffusion_exponent,
                        msd_from_creation, pair_creation_rate, track_defects)
@@ -20,6 +21,7 @@ __all__ = [
     "ddx", "ddy", "label_periodic", "minimum_image", "region_areas",
     "bend_splay", "bend_splay_density", "director",
     "Defects", "defects", "winding",
+    "plot_flow", "plot_nematic", "plot_phi", "write_movie",
     "Track", "defect_density", "defect_speeds", "diffusion_exponent", "msd_from_creation",
     "pair_creation_rate", "track_defects",
 ]
