@@ -140,7 +140,7 @@ def _show(value: Any) -> str:
     elif isinstance(value, dict):
         s = "a table"
     elif isinstance(value, list):
-        s = "an array"
+        s = repr(value)
     else:
         s = repr(value)
     return s if len(s) <= 60 else s[:57] + "..."
