@@ -41,6 +41,10 @@ def check(arrays: dict, meta: dict) -> int:
 
 def writer(directory: str) -> None:
     sys.path.insert(0, REPO)
+    import zarr  # noqa: F401  (import before "ready": the kill window covers the saves only)
+    import zarr.codecs  # noqa: F401
+    import zarr.storage  # noqa: F401
+
     from warpcell.checkpoint import save_checkpoint
 
     print("ready", flush=True)
