@@ -152,6 +152,21 @@ def _read_pointer(d: str) -> dict:
     return ptr
 
 
+def _mark_group(d: str) -> None:
+    """Make the checkpoint directory an (empty) zarr v3 group, so that a trajectory store that
+    contains it (``STORE/checkpoints``) stays a clean zarr hierarchy for zarr and xarray."""
+    p = os.path.join(d, "zarr.json")
+    if os.path.exists(p):
+        return
+    tmp = p + f".{uuid.uuid4().hex}.partial"
+    with open(tmp, "w", encoding="utf-8") as f:
+        json.dump({"zarr_format": 3, "node_type": "group",
+                   "attributes": {"format": "warpcell-checkpoints", "format_version": FORMAT_VERSION}}, f)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, p)
+
+
 def save_checkpoint(directory: str | os.PathLike, arrays: dict[str, np.ndarray], meta: dict) -> str:
     """Save a checkpoint crash-safely and return its path.
 
@@ -184,6 +199,7 @@ def save_checkpoint(directory: str | os.PathLike, arrays: dict[str, np.ndarray],
     os.makedirs(d, exist_ok=True)
     if not os.path.isdir(d):
         raise StoreError(f"{d}: not a directory")
+    _mark_group(d)
     base = f"ckpt-{step:012d}"
     # leftovers of crashed writes and prunes
     for n in os.listdir(d):

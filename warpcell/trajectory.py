@@ -409,11 +409,31 @@ class Trajectory:
                 self._read(name, i)
 
     def to_xarray(self):
-        """The complete frames as an ``xarray.Dataset`` (lazy; needs xarray)."""
+        """The complete frames as an ``xarray.Dataset`` (needs xarray).
+
+        Lazy (``xarray.open_zarr``) when all arrays have the same length; a store cut short
+        mid-append (arrays of unequal length, which ``xarray.open_zarr`` refuses) is loaded
+        eagerly instead. ``TrajectoryWriter.open(path).close()`` repairs such a store.
+        """
         import xarray as xr
 
-        ds = xr.open_zarr(self.path, consolidated=False)
-        return ds.isel(time=slice(0, self.n_frames))
+        if len({a.shape[0] for a in self._arrays.values()}) == 1:
+            ds = xr.open_zarr(self.path, consolidated=False)
+            return ds.isel(time=slice(0, self.n_frames))
+        data = {}
+        for name, a in self._arrays.items():
+            if name == "time":
+                continue
+            dims = ("time", "y", "x") if a.ndim == 3 else ("time", "cell")
+            if name == "step":
+                dims = ("time",)
+            attrs = {k: v for k, v in a.attrs.items() if k != "coordinates"}
+            data[name] = xr.Variable(dims, self._read(name, slice(None)), attrs)
+        coords = {"time": ("time", self.time), "step": data.pop("step"),
+                  "x": ("x", np.arange(self.Lx, dtype=np.int32)),
+                  "y": ("y", np.arange(self.Ly, dtype=np.int32)),
+                  "cell": ("cell", np.arange(self.N, dtype=np.int32))}
+        return xr.Dataset(data, coords=coords, attrs=dict(self.attrs))
 
 
 def open_trajectory(path: str | os.PathLike, *, verify: bool = False) -> Trajectory:
