@@ -242,3 +242,10 @@ def test_unreadable_file(tmp_path):
     p.chmod(0)
     with pytest.raises(SceneError, match="cannot read"):
         load_scene(p)
+
+
+def test_format_doc_lists_every_key():
+    doc = open(os.path.join(os.path.dirname(__file__), "..", "docs", "FORMAT.md")).read()
+    for sec, keys in SCHEMA.items():
+        for k, spec in keys.items():
+            assert f"`{sec}.{k}`" in doc, f"{sec}.{k} missing from docs/FORMAT.md"
