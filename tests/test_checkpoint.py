@@ -90,6 +90,16 @@ def test_keeps_last_two_and_pointer(tmp_path):
     assert check(*load_checkpoint(d)) == 4
 
 
+def test_keep_parameter(tmp_path):
+    d = tmp_path / "c"
+    for k in range(6):
+        save_checkpoint(d, *content(k), keep=3)
+    assert list_checkpoints(d) == ["ckpt-000000000003", "ckpt-000000000004", "ckpt-000000000005"]
+    save_checkpoint(d, *content(6), keep=1)
+    assert list_checkpoints(d) == ["ckpt-000000000006"]
+    assert check(*load_checkpoint(d)) == 6
+
+
 def test_resave_same_step(tmp_path):
     d = saved(tmp_path, steps=(1, 2))
     arrays, meta = content(2)

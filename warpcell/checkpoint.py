@@ -53,7 +53,6 @@ FORMAT = "warpcell-checkpoint"
 POINTER_FORMAT = "warpcell-checkpoint-pointer"
 FORMAT_VERSION = 1
 LATEST = "LATEST"
-KEEP = 2
 
 _NAME_RE = re.compile(r"^ckpt-(\d{12,})(?:-r(\d+))?$")
 _ARRAY_NAME_RE = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.-]*$")
@@ -167,12 +166,14 @@ def _mark_group(d: str) -> None:
     os.replace(tmp, p)
 
 
-def save_checkpoint(directory: str | os.PathLike, arrays: dict[str, np.ndarray], meta: dict) -> str:
+def save_checkpoint(directory: str | os.PathLike, arrays: dict[str, np.ndarray], meta: dict, *,
+                    keep: int = 2) -> str:
     """Save a checkpoint crash-safely and return its path.
 
     ``arrays``: name -> numpy array (any numeric/bool dtype, any shape; stored bit-exactly).
     ``meta``: JSON-serialisable dict; must hold ``step`` (int >= 0); normally also ``time``,
-    ``scene``, ``warpcell_version``, ``dtype``. Keeps the new and the previous checkpoint.
+    ``scene``, ``warpcell_version``, ``dtype``. Keeps the newest ``keep`` (>= 1) checkpoints:
+    the new one, the previous one (``LATEST.previous``) and older ones by step.
     """
     import zarr
     from zarr.codecs import ZstdCodec
@@ -184,6 +185,8 @@ def save_checkpoint(directory: str | os.PathLike, arrays: dict[str, np.ndarray],
         step = int(step)
     if isinstance(step, bool) or not isinstance(step, int) or step < 0:
         raise ValueError(f"checkpoint meta['step'] must be an int >= 0, got {step!r}")
+    if isinstance(keep, bool) or not isinstance(keep, int) or keep < 1:
+        raise ValueError(f"keep must be an int >= 1, got {keep!r}")
     meta_json = _jsonable(meta, "meta")
     manifest = {}
     clean: dict[str, np.ndarray] = {}
@@ -203,7 +206,7 @@ def save_checkpoint(directory: str | os.PathLike, arrays: dict[str, np.ndarray],
     base = f"ckpt-{step:012d}"
     # leftovers of crashed writes and prunes
     for n in os.listdir(d):
-        if n.endswith(".tmp") and n.startswith("ckpt-") or n.startswith(".trash-"):
+        if (n.startswith("ckpt-") and n.endswith(".tmp")) or n.startswith(".trash-"):
             shutil.rmtree(os.path.join(d, n), ignore_errors=True)
     name, k = base, 0
     while os.path.exists(os.path.join(d, name)):
@@ -249,9 +252,11 @@ def save_checkpoint(directory: str | os.PathLike, arrays: dict[str, np.ndarray],
     os.replace(ptmp, os.path.join(d, LATEST))
     _fsync_path(d)
 
-    keep = {name, previous}
+    kept = [name] + ([previous] if previous and keep >= 2 else [])
+    others = [n for n in reversed(list_checkpoints(d)) if n not in kept]
+    kept += others[: max(0, keep - len(kept))]
     for n in list_checkpoints(d):
-        if n not in keep:
+        if n not in kept:
             trash = os.path.join(d, f".trash-{n}-{uuid.uuid4().hex[:8]}")
             try:
                 os.rename(os.path.join(d, n), trash)
