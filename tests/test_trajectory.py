@@ -14,12 +14,7 @@ import pytest
 from test_checkpoint import tree_hash
 from traj_kill import LX, LY, N, REPO, check_frames, frame
 from warpcell.errors import StoreError
-from warpcell.trajectory import (
-    CELL_NAMES,
-    FIELD_NAMES,
-    TrajectoryWriter,
-    open_trajectory,
-)
+from warpcell.trajectory import TrajectoryWriter, open_trajectory
 
 
 def make(path, n, **kw):
@@ -297,3 +292,10 @@ def test_store_with_checkpoints_subdir(tmp_path):
     xr = pytest.importorskip("xarray")
     ds = xr.open_zarr(p, consolidated=False)
     assert "a" not in ds and ds.sizes["time"] == 2
+
+
+def test_io_modules_do_not_import_warp():
+    code = ("import sys, warpcell.scene, warpcell.checkpoint, warpcell.trajectory; "
+            "assert 'warp' not in sys.modules, 'warp imported'")
+    env = dict(os.environ, PYTHONPATH=REPO)
+    subprocess.run([sys.executable, "-c", code], check=True, env=env, cwd=REPO)

@@ -26,7 +26,6 @@ This module does not import Warp: it works on numpy arrays and plain dicts.
 
 from __future__ import annotations
 
-import json
 import math
 import os
 from typing import Any, Iterable
