@@ -157,15 +157,25 @@ class Simulation:
             raise ParameterError(f"callback interval {every!r} must be an integer number of steps >= 1")
         self.callbacks.append((every, callback))
 
-    def run(self, steps: int) -> None:
-        """Advance ``steps`` steps, calling each callback on its interval (after a passed health check)."""
+    def run(self, steps: int, stop: Callable[[], bool] | None = None) -> bool:
+        """Advance ``steps`` steps, calling each callback on its interval (after a passed health check).
+        ``stop()`` is asked at every check boundary; returns False if it stopped the run early."""
         target = self.state.step + int(steps)
+        every = self.numerics.check_every
         while self.state.step < target:
-            nxt = min([target] + [self.state.step + every - self.state.step % every for every, _ in self.callbacks])
-            self.step(nxt - self.state.step)
-            for every, callback in self.callbacks:
-                if self.state.step % every == 0:
+            step = self.state.step
+            nxt = min([target, step + every - step % every] + [step + e - step % e for e, _ in self.callbacks])
+            self.step(nxt - step)
+            for e, callback in self.callbacks:
+                if self.state.step % e == 0:
                     callback(self)
+            if stop is not None and stop():
+                return False
+        return True
+
+    def checkpoint_arrays(self) -> dict[str, np.ndarray]:
+        """Everything that evolves: with the scene, enough to continue bit-for-bit (``from_patches``)."""
+        return {"phi": self.state.phi.numpy(), "origin": self.state.origin.numpy(), "theta": self.state.theta.numpy()}
 
     # -- what users read -----------------------------------------------------------------------
     @property

@@ -276,6 +276,11 @@ class TrajectoryWriter:
 
     # ------------------------------------------------------------------ writing
     @property
+    def last_step(self) -> int | None:
+        """Step of the last complete frame (None if there is none)."""
+        return self._last_step
+
+    @property
     def frames_complete(self) -> int:
         return self._fc
 

@@ -1,0 +1,7 @@
+"""``python -m warpcell`` is the ``warpcell`` command."""
+
+import sys
+
+from warpcell.cli import main
+
+sys.exit(main())

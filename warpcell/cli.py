@@ -1,0 +1,124 @@
+"""The ``warpcell`` command: run, resume, info, scenes.
+
+Exit codes: 0 done; 2 bad input (scene, parameter, store) with a one-line message; 3 blow-up
+(stability error; the last good frame and checkpoint are kept); 130 interrupted (checkpoint written).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+EXIT_INPUT, EXIT_BLOWUP, EXIT_INTERRUPTED = 2, 3, 130
+
+
+def _scene_from_arg(arg: str) -> dict:
+    from warpcell import scene as scenes
+
+    if not os.path.exists(arg) and arg in scenes.list_presets():
+        return scenes.load_preset(arg)
+    return scenes.load_scene(arg)
+
+
+def cmd_run(args) -> int:
+    from warpcell import driver
+    from warpcell.scene import apply_overrides
+
+    scene = apply_overrides(_scene_from_arg(args.scene), args.set or [])
+    store = args.out or os.path.splitext(os.path.basename(args.scene.rstrip("/")))[0] + ".zarr"
+    sim = driver.start(scene, store, device=args.device, overwrite=args.overwrite, progress=not args.quiet)
+    print(f"warpcell: {sim.n_cells} cells on {sim.state.Lx}x{sim.state.Ly}, patch {sim.state.patch}, "
+          f"{sim.numerics.precision} on {sim.device}; writing {store}", flush=True)
+    return _finish(driver.run_to_end(sim, scene), sim, store)
+
+
+def cmd_resume(args) -> int:
+    from warpcell import driver
+
+    sim, scene = driver.resume(args.store, device=args.device, fallback=args.fallback, progress=not args.quiet)
+    print(f"warpcell: resuming {args.store} at step {sim.step_count} (t = {sim.time:g}) on {sim.device}", flush=True)
+    return _finish(driver.run_to_end(sim, scene), sim, args.store)
+
+
+def _finish(done: bool, sim, store: str) -> int:
+    if done:
+        print(f"warpcell: done at t = {sim.time:g} (step {sim.step_count}); trajectory in {store}")
+        return 0
+    print(f"warpcell: interrupted at t = {sim.time:g} (step {sim.step_count}); checkpoint written; "
+          f"continue with: warpcell resume {store}", file=sys.stderr)
+    return EXIT_INTERRUPTED
+
+
+def cmd_info(args) -> int:
+    from warpcell.checkpoint import list_checkpoints
+    from warpcell.trajectory import open_trajectory
+
+    traj = open_trajectory(args.store)
+    s = traj.scene or {}
+    print(f"store      {args.store}  (warpcell {traj.attrs.get('warpcell_version')}, format {traj.attrs.get('format_version')})")
+    if s:
+        print(f"scene      {s['cells']['N']} cells on {s['lattice']['Lx']}x{s['lattice']['Ly']}, "
+              f"zeta = {s['model']['zeta']:g}, gamma = {s['model']['gamma']:g}, dt = {s['numerics']['dt']:g}, "
+              f"{s['numerics']['integrator']}, {s['numerics']['precision']}, t_run = {s['run']['t_run']:g}")
+    times = traj.time
+    span = f"t = {times[0]:g} .. {times[-1]:g}" if len(times) else "none"
+    print(f"frames     {traj.n_frames} complete ({span})")
+    ckpts = list_checkpoints(os.path.join(args.store, "checkpoints")) if os.path.isdir(os.path.join(args.store, "checkpoints")) else []
+    print(f"checkpoints {', '.join(ckpts) if ckpts else 'none'}")
+    return 0
+
+
+def cmd_scenes(args) -> int:
+    from warpcell.scene import list_presets, load_preset
+
+    for name in list_presets():
+        s = load_preset(name)
+        print(f"{name:10s} {s['cells']['N']:5d} cells on {s['lattice']['Lx']}x{s['lattice']['Ly']}, "
+              f"zeta = {s['model']['zeta']:+g}, t_run = {s['run']['t_run']:g}")
+    return 0
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="warpcell", description="Multi-phase-field simulation of cell monolayers on Warp.")
+    sub = p.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("run", help="run a scene (a TOML file or a preset name) into a Zarr store")
+    r.add_argument("scene")
+    r.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE", help="override a scene value (repeatable)")
+    r.add_argument("--device", default=None, help="auto, cpu, cuda or cuda:N (default: the scene's run.device)")
+    r.add_argument("--out", default=None, help="the Zarr store to write (default: SCENE.zarr)")
+    r.add_argument("--overwrite", action="store_true", help="replace an existing store")
+    r.add_argument("--quiet", action="store_true", help="no progress line")
+    r.set_defaults(func=cmd_run)
+    s = sub.add_parser("resume", help="continue a run from its last good checkpoint")
+    s.add_argument("store")
+    s.add_argument("--device", default=None)
+    s.add_argument("--fallback", action="store_true", help="if the latest checkpoint is broken, use the newest good one")
+    s.add_argument("--quiet", action="store_true")
+    s.set_defaults(func=cmd_resume)
+    i = sub.add_parser("info", help="describe a trajectory store")
+    i.add_argument("store")
+    i.set_defaults(func=cmd_info)
+    sub.add_parser("scenes", help="list the shipped scene presets").set_defaults(func=cmd_scenes)
+    return p
+
+
+def main(argv=None) -> int:
+    args = parser().parse_args(argv)
+    import warp as wp
+
+    wp.config.log_level = 30  # warnings only
+    from warpcell.errors import StabilityError, WarpcellError
+
+    try:
+        return args.func(args)
+    except StabilityError as e:
+        print(f"warpcell: {e}", file=sys.stderr)
+        return EXIT_BLOWUP
+    except WarpcellError as e:
+        print(f"warpcell: {e}", file=sys.stderr)
+        return EXIT_INPUT
+
+
+if __name__ == "__main__":
+    sys.exit(main())

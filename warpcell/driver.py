@@ -1,0 +1,110 @@
+"""From a validated scene (``warpcell.scene``) to a running, checkpointed simulation, and back from a store.
+
+The CLI is a thin shell over these functions; Python users call them too.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+from typing import Any
+
+from warpcell.checkpoint import load_checkpoint
+from warpcell.errors import ParameterError, StoreError
+from warpcell.output import Checkpointer, Progress, TrajectoryOutput
+from warpcell.simulation import Simulation
+from warpcell.trajectory import TrajectoryWriter, open_trajectory
+
+
+def params_from_scene(scene: dict) -> dict[str, Any]:
+    """The flat parameter mapping of ``Simulation.from_fields``/``seeded`` for a scene."""
+    numerics = scene["numerics"]
+    return {**scene["model"], **numerics, "patch": scene["cells"]["patch"],
+            "check_every": scene["output"]["check_every"], **scene["checks"]}
+
+
+def steps_of(scene: dict, time_units: float, what: str) -> int:
+    """A time interval of the scene as a whole number of steps (at least 1 for output intervals)."""
+    dt = scene["numerics"]["dt"]
+    n = round(time_units / dt)
+    if abs(n * dt - time_units) > 1e-9 * max(1.0, time_units):
+        raise ParameterError(f"{what} = {time_units:g} is not a whole number of steps of dt = {dt:g}; choose a multiple of dt")
+    return n
+
+
+def build_simulation(scene: dict, device: str | None = None) -> Simulation:
+    """Seed the scene's cells and relax them passively for ``t_relax``; the clock then starts at 0."""
+    cells = scene["cells"]
+    sim = Simulation.seeded(cells["N"], scene["lattice"]["Lx"], scene["lattice"]["Ly"], params_from_scene(scene),
+                            init=cells["init"], seed=scene["run"]["seed"], random_angles=cells["random_angles"],
+                            device=device or scene["run"]["device"])
+    sim.relax(scene["run"]["t_relax"])
+    return sim
+
+
+def attach_outputs(sim: Simulation, scene: dict, writer: TrajectoryWriter, store: str, progress: bool) -> None:
+    sim.add_callback(TrajectoryOutput(writer), steps_of(scene, scene["output"]["frame_every"], "output.frame_every"))
+    sim.add_callback(Checkpointer(os.path.join(store, "checkpoints"), scene),
+                     steps_of(scene, scene["output"]["checkpoint_every"], "output.checkpoint_every"))
+    if progress:
+        sim.add_callback(Progress(steps_of(scene, scene["run"]["t_run"], "run.t_run")), scene["output"]["check_every"])
+
+
+def start(scene: dict, store: str, *, device: str | None = None, overwrite: bool = False, progress: bool = False) -> Simulation:
+    """A new run: relaxed cells, frame 0 and checkpoint 0 written to ``store``, callbacks attached."""
+    steps_of(scene, scene["run"]["t_run"], "run.t_run")
+    if os.path.exists(store) and (not os.path.isdir(store) or os.listdir(store)) and not overwrite:
+        raise StoreError(f"{store}: exists; use 'warpcell resume {store}' to continue it, or --overwrite to replace it")
+    sim = build_simulation(scene, device)
+    writer = TrajectoryWriter.create(store, sim.state.Lx, sim.state.Ly, sim.n_cells,
+                                     {"scene": scene},
+                                     dtype=scene["numerics"]["precision"], overwrite=overwrite)
+    TrajectoryOutput(writer)(sim)
+    Checkpointer(os.path.join(store, "checkpoints"), scene)(sim)
+    attach_outputs(sim, scene, writer, store, progress)
+    return sim
+
+
+def resume(store: str, *, device: str | None = None, fallback: bool = False, progress: bool = False) -> tuple[Simulation, dict]:
+    """Continue a run from its last good checkpoint: frames after it are dropped and recomputed."""
+    open_trajectory(store)  # a foreign or broken store fails here, before anything is touched
+    arrays, meta = load_checkpoint(os.path.join(store, "checkpoints"), fallback=fallback)
+    scene = meta.get("scene")
+    if not isinstance(scene, dict) or not {"phi", "origin", "theta"} <= set(arrays):
+        raise StoreError(f"{store}: the checkpoint is not a warpcell simulation checkpoint")
+    from warpcell.parameters import from_mapping
+
+    model, numerics = from_mapping(params_from_scene(scene))
+    sim = Simulation.from_patches(arrays["phi"], arrays["origin"], arrays["theta"], model, numerics,
+                                  scene["lattice"]["Lx"], scene["lattice"]["Ly"],
+                                  device=_device(device or scene["run"]["device"]), step=meta["step"], time=meta["time"])
+    writer = TrajectoryWriter.open(store, truncate_after_step=meta["step"])
+    attach_outputs(sim, scene, writer, store, progress)
+    return sim, scene
+
+
+def _device(name):
+    from warpcell.device import resolve_device
+
+    return resolve_device(name)
+
+
+def run_to_end(sim: Simulation, scene: dict) -> bool:
+    """Run until ``t_run``; SIGINT/SIGTERM stop at the next check boundary with a checkpoint.
+    Returns True if the run completed, False if it was interrupted (and checkpointed)."""
+    total = steps_of(scene, scene["run"]["t_run"], "run.t_run")
+    stop = {"flag": False}
+
+    def handler(signum, frame):
+        stop["flag"] = True
+
+    old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        done = sim.run(max(0, total - sim.step_count), stop=lambda: stop["flag"])
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+    if not done:
+        checkpointer = next(cb for _, cb in sim.callbacks if isinstance(cb, Checkpointer))
+        checkpointer(sim)
+    return done
