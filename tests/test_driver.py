@@ -1,0 +1,180 @@
+"""The driver end to end: restarts are bit-exact on CPU, kills lose nothing, bad input exits 2, blow-ups exit 3."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from warpcell import driver
+from warpcell.checkpoint import load_checkpoint
+from warpcell.scene import scene_to_toml, validate_scene
+from warpcell.trajectory import open_trajectory
+
+SMALL = {
+    "lattice": {"Lx": 48, "Ly": 48},
+    "cells": {"N": 9},
+    "model": {"R": 5.0, "lambda": 2.0, "zeta": 0.03, "K": 0.01, "J": 0.02},
+    "numerics": {"dt": 0.1},
+    "run": {"t_relax": 2.0, "t_run": 20.0, "device": "cpu"},
+    "output": {"frame_every": 2.0, "checkpoint_every": 5.0},
+}
+
+
+def small_scene(**run):
+    raw = {k: dict(v) for k, v in SMALL.items()}
+    raw["run"].update(run)
+    return validate_scene(raw)
+
+
+def final_state(store):
+    arrays, meta = load_checkpoint(os.path.join(store, "checkpoints"))
+    return arrays, meta
+
+
+def cli(*args, **kw):
+    return subprocess.run([sys.executable, "-m", "warpcell", *args], capture_output=True, text=True, **kw)
+
+
+def assert_same_run(a, b):
+    (xa, ma), (xb, mb) = final_state(a), final_state(b)
+    assert ma["step"] == mb["step"]
+    for name in xa:
+        np.testing.assert_array_equal(xa[name], xb[name], err_msg=name)  # bit for bit
+    ta, tb = open_trajectory(a), open_trajectory(b)
+    np.testing.assert_array_equal(ta.step, tb.step)
+    for name in ("phi_sum", "vx", "Qxy"):
+        np.testing.assert_array_equal(ta.field(name, slice(None)), tb.field(name, slice(None)))
+    np.testing.assert_array_equal(ta.cell("theta", slice(None)), tb.cell("theta", slice(None)))
+
+
+@pytest.fixture(scope="module")
+def straight(tmp_path_factory):
+    store = str(tmp_path_factory.mktemp("straight") / "run.zarr")
+    scene = small_scene()
+    sim = driver.start(scene, store)
+    assert driver.run_to_end(sim, scene)
+    return store, scene
+
+
+def test_clean_stop_and_resume_is_bit_exact(straight, tmp_path):
+    ref, scene = straight
+    store = str(tmp_path / "run.zarr")
+    sim = driver.start(scene, store)
+    calls = {"n": 0}
+
+    def stop_after_a_while():
+        calls["n"] += 1
+        return calls["n"] == 7  # an arbitrary check boundary, not a checkpoint one
+
+    sim_done = sim.run(200, stop=stop_after_a_while)
+    assert not sim_done
+    next(cb for _, cb in sim.callbacks if type(cb).__name__ == "Checkpointer")(sim)
+    del sim
+    sim2, scene2 = driver.resume(store)
+    assert sim2.step_count == 70
+    assert driver.run_to_end(sim2, scene2)
+    assert_same_run(ref, store)
+
+
+def test_kill_minus_nine_and_resume_is_bit_exact(straight, tmp_path):
+    ref, scene = straight
+    path = tmp_path / "scene.toml"
+    path.write_text(scene_to_toml(scene))
+    store = str(tmp_path / "killed.zarr")
+    proc = subprocess.Popen([sys.executable, "-m", "warpcell", "run", str(path), "--out", store, "--quiet"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    ckpts = os.path.join(store, "checkpoints")
+    deadline = time.time() + 120
+    while time.time() < deadline and not (os.path.isdir(ckpts) and len([d for d in os.listdir(ckpts) if d.startswith("ckpt")]) >= 2):
+        time.sleep(0.01)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    _, meta = final_state(store)
+    assert meta["step"] < 200, "the run should have been killed before its end"
+    r = cli("resume", store, "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert_same_run(ref, store)
+
+
+def test_sigint_writes_checkpoint_and_exits_130(tmp_path):
+    scene = small_scene(t_run=2000.0)
+    path = tmp_path / "scene.toml"
+    path.write_text(scene_to_toml(scene))
+    store = str(tmp_path / "int.zarr")
+    proc = subprocess.Popen([sys.executable, "-m", "warpcell", "run", str(path), "--out", store, "--quiet"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    while not os.path.isdir(os.path.join(store, "checkpoints")):
+        time.sleep(0.05)
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "warpcell resume" in err
+    _, meta = final_state(store)
+    assert 0 < meta["step"] < 20000
+    assert open_trajectory(store).step[-1] <= meta["step"]
+
+
+def test_blow_up_exits_3_and_keeps_good_frames_and_checkpoint(tmp_path):
+    """dt = 2 is 1.6x the explicit limit 1/(8 gamma lambda) = 1.25: the run must stop, not write garbage."""
+    path = tmp_path / "boom.toml"
+    path.write_text(scene_to_toml(small_scene()))
+    store = str(tmp_path / "boom.zarr")
+    r = cli("run", str(path), "--out", store, "--quiet", "--set", "numerics.dt=2.0", "--set", "run.t_relax=0",
+            "--set", "run.t_run=400", "--set", "output.checkpoint_every=4")
+    assert r.returncode == 3, r.stderr
+    line = r.stderr.strip().splitlines()[-1]
+    assert "blow-up" in line and "cell" in line and "reduce dt" in line
+    traj = open_trajectory(store)
+    assert traj.n_frames >= 1
+    assert np.all(np.isfinite(traj.field("phi_sum", slice(None))))
+    arrays, meta = final_state(store)
+    assert np.all(np.isfinite(arrays["phi"])) and np.all(np.abs(arrays["phi"]) < 1.5)
+    assert meta["step"] <= traj.step[-1]
+
+
+@pytest.mark.parametrize("content,match", [
+    ("[model]\nlamda = 2\n", "lambda"),
+    ("[lattice]\nLx = -4\n", "lattice.Lx"),
+    ("\x00\x01garbage\xff", "scene"),
+])
+def test_bad_scene_exits_2_with_one_line(tmp_path, content, match):
+    path = tmp_path / "bad.toml"
+    path.write_bytes(content.encode("latin-1"))
+    r = cli("run", str(path), "--out", str(tmp_path / "x.zarr"))
+    assert r.returncode == 2
+    lines = [l for l in r.stderr.splitlines() if l.startswith("warpcell:")]
+    assert len(lines) == 1 and match in lines[0] and "Traceback" not in r.stderr
+    assert not (tmp_path / "x.zarr").exists()
+
+
+def test_existing_store_is_not_overwritten(straight, tmp_path):
+    ref, scene = straight
+    before = open_trajectory(ref).n_frames
+    path = tmp_path / "scene.toml"
+    path.write_text(scene_to_toml(scene))
+    r = cli("run", str(path), "--out", ref)
+    assert r.returncode == 2 and "resume" in r.stderr
+    assert open_trajectory(ref).n_frames == before
+
+
+def test_resume_of_foreign_store_exits_2(tmp_path):
+    import zarr
+
+    zarr.open_group(str(tmp_path / "foreign.zarr"), mode="w").create_array("a", shape=(3,), dtype="f4")
+    r = cli("resume", str(tmp_path / "foreign.zarr"))
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    r = cli("info", str(tmp_path / "missing.zarr"))
+    assert r.returncode == 2
+
+
+def test_info_and_scenes(straight):
+    ref, _ = straight
+    r = cli("info", ref)
+    assert r.returncode == 0 and "frames     11 complete" in r.stdout
+    r = cli("scenes")
+    assert r.returncode == 0 and "paper" in r.stdout and "bend" in r.stdout
