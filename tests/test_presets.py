@@ -1,0 +1,29 @@
+"""The shipped presets keep cells intact (MODEL.md §7: the paper's listed mu cannot)."""
+
+import numpy as np
+import pytest
+
+from warpcell import driver
+from warpcell.scene import apply_overrides, load_preset
+
+
+def _intact(sim):
+    cells = sim.cell_series()
+    phi_max = sim.state.phi.numpy().reshape(sim.n_cells, -1).max(axis=1)
+    return cells["area"] / sim.model.A0, phi_max
+
+
+@pytest.mark.parametrize("name,overrides", [
+    ("bend", ["run.t_relax=50"]),
+    ("splay", ["run.t_relax=50"]),
+    # The paper scene at its density (896 cells on 400^2 -> 56 on 100^2), shortened.
+    ("paper", ["lattice.Lx=100", "lattice.Ly=100", "cells.N=56", "run.t_relax=50"]),
+])
+def test_preset_keeps_cells_intact(device, name, overrides):
+    scene = apply_overrides(load_preset(name), overrides + [f"run.device={device}"])
+    sim = driver.build_simulation(scene)
+    sim.step(round(50 / scene["numerics"]["dt"]))
+    area, phi_max = _intact(sim)
+    assert area.min() > 0.3, area.min()  # compressed cells sit at ~0.5-0.66 A0 (MODEL.md §7)
+    assert area.max() < 1.2
+    assert phi_max.min() > 0.9  # a bulk where phi ~ 1 in every cell: nothing dissolved
