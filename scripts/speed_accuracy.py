@@ -1,0 +1,187 @@
+"""Speed vs accuracy of the explicit methods on a fixed small active scene.
+
+Scene: 16 cells of the paper's shape parameters (R = 8, lambda = 4, gamma = 0.05, mu = 3, kappa = 0.2, xi = 1)
+seeded at random (seed 2, random directors) on a 54 x 54 periodic lattice (packing 1.10), relaxed passively
+for 20 time units (float64, Heun, dt = 0.05), then run actively (zeta = 0.05, K = 0.02, J = 0.05: every term of
+the model on) for T = 20 time units from that same start by every method.
+
+Reference: float64, Heun, 5-point stencil, automatic patch, dt = dt_ref (default 0.005); its own error is
+estimated by the run at 2 dt_ref (Richardson: |ref(2h) - ref(h)| / 3 for a 2nd-order method) and printed.
+The 9-point stencil changes the discrete equations, so its runs are measured twice: against a 9-point
+reference (same recipe: float64, Heun, dt_ref, 9pt) -- its *time-integration* error -- and against the
+5-point reference -- its total difference from the default discretisation.  Patch sizes other than the
+automatic one (41 here) are measured against the automatic-patch reference (the patch truncation is part
+of their error).
+
+Errors at t = T over every cell and the full lattice: max |phi - phi_ref| and the relative L2 norm
+||phi - phi_ref||_2 / ||phi_ref||_2; also max |theta - theta_ref|.  Cost: wall seconds per simulated time
+unit of ``Simulation.step`` (kernels compiled beforehand; health checks every 10 steps included).
+
+    python scripts/speed_accuracy.py                     # CPU, ~3 min on 2 cores
+    python scripts/speed_accuracy.py --device cuda --csv docs/figures/speed_accuracy_gpu.csv \
+        --plot docs/figures/speed_accuracy_gpu.png
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import os
+import sys
+import time
+
+import numpy as np
+import warp as wp
+
+wp.config.log_level = 30
+wp.config.quiet = True
+
+import warpcell  # noqa: E402
+
+SCENE = {"R": 8.0, "lambda": 4.0, "gamma": 0.05, "mu": 3.0, "kappa": 0.2, "xi": 1.0,
+         "zeta": 0.05, "K": 0.02, "J": 0.05}
+N_CELLS, L, SEED = 16, 54, 2
+
+
+def start_state(device: str):
+    sim = warpcell.Simulation.seeded(N_CELLS, L, L, {**SCENE, "dt": 0.05, "integrator": "heun"}, seed=SEED,
+                                     random_angles=True, device=device, dtype="float64")
+    sim.relax(20.0)
+    return sim.cell_fields(), sim.theta
+
+
+def run(start, T, dt, integrator="heun", stencil="5pt", dtype="float64", patch=0, device="cpu", repeats=1):
+    """(phi (N, L, L), theta, seconds per simulated time unit); the fastest of ``repeats`` timed runs."""
+    phi0, theta0 = start
+    steps = round(T / dt)
+    assert abs(steps * dt - T) < 1e-9 * T, f"T = {T} is not a whole number of steps of {dt}"
+    params = {**SCENE, "dt": dt, "integrator": integrator, "stencil": stencil, "patch": patch}
+    best, out = math.inf, None
+    # compile (module load) outside the timing: one throw-away step of the same configuration
+    warm = warpcell.Simulation.from_fields(phi0, theta0, params, device=device, dtype=dtype)
+    warm.step(1)
+    wp.synchronize_device(warm.device)
+    for _ in range(repeats):
+        sim = warpcell.Simulation.from_fields(phi0, theta0, params, device=device, dtype=dtype)
+        wp.synchronize_device(sim.device)
+        t = time.perf_counter()
+        sim.step(steps)
+        wp.synchronize_device(sim.device)
+        best = min(best, time.perf_counter() - t)
+        out = (sim.cell_fields().astype(np.float64), sim.theta.astype(np.float64))
+    return out[0], out[1], best / T
+
+
+def errors(phi, theta, ref):
+    d = phi - ref[0]
+    return (float(np.max(np.abs(d))), float(np.linalg.norm(d) / np.linalg.norm(ref[0])),
+            float(np.max(np.abs(theta - ref[1]))))
+
+
+def plot(rows, path, device_name):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(13, 5))
+    for ax, key, label in ((axes[0], "err_max", "max |Δφ| at t = T"), (axes[1], "err_l2", "relative L2 error of φ")):
+        for m in sorted({r["method"] for r in rows}, key=lambda s: (("9pt" in s), ("P=" in s), s)):
+            for refname, ls in (("own", "-"), ("5pt", ":")):
+                sel = sorted((r for r in rows if r["method"] == m and r["reference"] == refname), key=lambda r: r["s_per_time"])
+                if not sel or (refname == "5pt" and "9pt" not in m):
+                    continue
+                lab = m + (" vs 9pt ref" if "9pt" in m and refname == "own" else " vs 5pt ref" if refname == "5pt" else "")
+                ax.plot([r["s_per_time"] for r in sel], [max(r[key], 1e-17) for r in sel], ls, marker="o", ms=3.5, label=lab)
+                if refname == "own" and m in ("heun 5pt float64", "euler 5pt float64"):
+                    for r in sel:
+                        ax.annotate(f"{r['dt']:g}", (r["s_per_time"], r[key]), fontsize=6, xytext=(3, 3), textcoords="offset points")
+        ax.set(xscale="log", yscale="log", xlabel=f"wall seconds per simulated time unit ({device_name})", ylabel=label)
+        ax.grid(True, which="major", alpha=0.3)
+    axes[0].set_title("error vs time to solution (labels: Δt)")
+    axes[1].legend(fontsize=6.5, loc="lower left")
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
+    fig.savefig(path, dpi=130)
+    print(f"wrote {path}")
+
+
+FIELDS = ["method", "integrator", "stencil", "dtype", "patch", "dt", "reference", "err_max", "err_l2", "err_theta",
+          "s_per_time", "steps"]
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--device", default="cpu")
+    ap.add_argument("--T", type=float, default=20.0)
+    ap.add_argument("--dt-ref", type=float, default=0.005)
+    ap.add_argument("--dts", type=float, nargs="+", default=[0.5, 0.4, 0.2, 0.1, 0.05, 0.025])
+    ap.add_argument("--patches", type=int, nargs="*", default=[37, 51])
+    ap.add_argument("--repeats", type=int, default=1, help="timed repeats per point (fastest kept)")
+    ap.add_argument("--quick", action="store_true", help="T = 4, dts 0.4 0.1 0.025, dt_ref 0.0125, no patch sweep")
+    ap.add_argument("--csv", default="docs/figures/speed_accuracy.csv")
+    ap.add_argument("--plot", default="docs/figures/speed_accuracy.png")
+    a = ap.parse_args(argv)
+    if a.quick:
+        a.T, a.dts, a.dt_ref, a.patches = 4.0, [0.4, 0.1, 0.025], 0.0125, []
+    t0 = time.perf_counter()
+    start = start_state(a.device)
+    print(f"start state relaxed ({time.perf_counter() - t0:.1f} s)", flush=True)
+
+    refs = {}
+    for st in ("5pt", "9pt"):
+        phi, th, spt = run(start, a.T, a.dt_ref, "heun", st, "float64", device=a.device)
+        phi2, th2, _ = run(start, a.T, 2 * a.dt_ref, "heun", st, "float64", device=a.device)
+        refs[st] = (phi, th)
+        e = errors(phi2, th2, refs[st])
+        print(f"reference {st}: heun float64 dt={a.dt_ref:g} ({spt * a.T:.1f} s); |ref(2h)-ref(h)|: max {e[0]:.2e}, "
+              f"L2 {e[1]:.2e} -> estimated reference error ~{e[0] / 3:.1e} (max)", flush=True)
+    d = errors(refs["9pt"][0], refs["9pt"][1], refs["5pt"])
+    print(f"9pt reference vs 5pt reference: max {d[0]:.3e}, L2 {d[1]:.3e}  (the discretisation difference)", flush=True)
+
+    configs = []
+    for integ in ("heun", "euler"):
+        for dtype in ("float64", "float32"):
+            configs.append((integ, "5pt", dtype, 0))
+        configs.append((integ, "9pt", "float64", 0))
+    configs.append(("heun", "9pt", "float32", 0))
+    for P in a.patches:
+        configs.append(("heun", "5pt", "float64", P))
+    rows = []
+    for integ, st, dtype, P in configs:
+        name = f"{integ} {st} {dtype}" + (f" P={P}" if P else "")
+        for dt in a.dts:
+            try:
+                phi, th, spt = run(start, a.T, dt, integ, st, dtype, P, a.device, a.repeats)
+            except warpcell.StabilityError as err:
+                print(f"{name:28s} dt={dt:<6g} UNSTABLE: {err}", flush=True)
+                continue
+            for refname in (("own", "5pt") if st == "9pt" else ("own",)):
+                ref = refs[st] if refname == "own" else refs["5pt"]
+                e = errors(phi, th, ref)
+                rows.append(dict(method=name, integrator=integ, stencil=st, dtype=dtype, patch=P or "auto", dt=dt,
+                                 reference=refname, err_max=e[0], err_l2=e[1], err_theta=e[2], s_per_time=spt,
+                                 steps=round(a.T / dt)))
+                print(f"{name:28s} dt={dt:<6g} ref={refname:3s} max|dphi|={e[0]:.3e} L2={e[1]:.3e} "
+                      f"|dtheta|={e[2]:.2e}  {spt * 1e3:.2f} ms/time-unit", flush=True)
+    os.makedirs(os.path.dirname(a.csv) or ".", exist_ok=True)
+    with open(a.csv, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=FIELDS)
+        w.writeheader()
+        w.writerows(rows)
+    print(f"wrote {a.csv}")
+    # empirical orders of convergence (5pt, float64, own reference): slope of log err vs log dt
+    for integ in ("heun", "euler"):
+        sel = sorted((r for r in rows if r["method"] == f"{integ} 5pt float64" and r["reference"] == "own"), key=lambda r: r["dt"])
+        if len(sel) >= 2:
+            x, y = np.log([r["dt"] for r in sel]), np.log([r["err_max"] for r in sel])
+            print(f"observed order {integ} 5pt float64 (max error, all dt): {np.polyfit(x, y, 1)[0]:.2f}")
+    dev = wp.get_device(a.device)
+    plot(rows, a.plot, f"{dev.alias}: {dev.name}")
+    print(f"total {time.perf_counter() - t0:.0f} s")
+    return rows
+
+
+if __name__ == "__main__":
+    sys.exit(0 if main() is not None else 1)

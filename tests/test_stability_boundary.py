@@ -1,0 +1,109 @@
+"""The stability boundary of the default method (Heun, 5-point stencil) is where the map says it is, and the
+blow-up detector fires -- with StabilityError, before garbage is returned -- just above it.
+
+Scene: one passive cell of the paper's parameters (R = 8, lambda = 4, gamma = 0.05, mu = 3, kappa = 0.2, xi = 1)
+started as a sharp disc of radius R at the centre of a 64 x 64 periodic lattice, automatic patch (41).
+A run lasts max(ceil(100 / dt), 200) steps, as in the map.
+
+Provenance of DT_C: ``python scripts/stability_map.py`` (2026-12-13, warp-lang 1.19.0, 2-core CPU, bisection to
+1 %, row sweep=gamma_lambda, scene=lone, heun, 5pt, gamma=0.05, lambda=4) measured the largest stable step
+0.6170 in float64 (first unstable step found: 0.6209); the float32 bisection (the engine's default precision)
+gave 0.6170 as well (first unstable 0.6209).  MODEL.md §6's estimate 1/(8 gamma lambda) is 0.625; the
+linearised limit with the double-well curvature, 1/(8 gamma lambda + 4 gamma / lambda), is 0.606.
+
+Tolerance: stable at 0.9 DT_C and unstable at 1.1 DT_C, i.e. the boundary is pinned to +-10 %.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+import warpcell
+from warpcell.errors import StabilityError
+
+PAPER_PASSIVE = {"R": 8.0, "lambda": 4.0, "gamma": 0.05, "mu": 3.0, "kappa": 0.2, "xi": 1.0,
+                 "zeta": 0.0, "K": 0.0, "J": 0.0, "integrator": "heun", "stencil": "5pt"}
+DT_C = 0.6170  # measured by scripts/stability_map.py, see the module docstring
+T_RUN, MIN_STEPS, L = 100.0, 200, 64
+
+
+def lone_cell(dt, dtype, **numerics):
+    X, Y = np.meshgrid(np.arange(L), np.arange(L))
+    phi = (((X - L / 2) ** 2 + (Y - L / 2) ** 2) <= PAPER_PASSIVE["R"] ** 2).astype(float)[None]
+    return warpcell.Simulation.from_fields(phi, [0.0], {**PAPER_PASSIVE, "dt": dt, **numerics}, device="cpu", dtype=dtype)
+
+
+def n_steps(dt):
+    return max(MIN_STEPS, math.ceil(T_RUN / dt - 1e-9))
+
+
+def test_pinned_limit_is_near_the_model_estimate():
+    """The measured limit sits just below 1/(8 gamma lambda), above the linearised value with the double well."""
+    g, lam = PAPER_PASSIVE["gamma"], PAPER_PASSIVE["lambda"]
+    assert 1 / (8 * g * lam + 4 * g / lam) < DT_C < 1 / (8 * g * lam)
+
+
+@pytest.mark.parametrize("dtype", ["float64", "float32"])
+def test_stable_below_boundary(dtype):
+    dt = 0.9 * DT_C
+    sim = lone_cell(dt, dtype)
+    sim.step(n_steps(dt))  # raises StabilityError if the detector fires
+    phi = sim.cell_fields()
+    assert np.all(np.isfinite(phi))
+    assert -0.05 < phi.min() and phi.max() < 1.05  # a smooth cell, nowhere near the detector's [-0.5, 1.5]
+    area = sim.cell_series()["area"][0] / sim.model.A0
+    assert 0.75 < area < 0.95  # the relaxed lone cell of MODEL.md §7 (~0.84 A0)
+
+
+@pytest.mark.parametrize("dtype", ["float64", "float32"])
+def test_blows_up_above_boundary_with_stability_error(dtype):
+    dt = 1.1 * DT_C
+    sim = lone_cell(dt, dtype)
+    steps = n_steps(dt)
+    with pytest.raises(StabilityError) as err:
+        sim.step(steps)
+    e = err.value
+    assert e.cell == 0 and 0 < e.step <= steps
+    assert e.step % sim.numerics.check_every == 0  # caught at a check, within one check interval
+    assert f"dt = {dt:g}" in str(e) and "cell 0" in str(e)
+
+
+def test_detector_fires_on_a_real_divergence_not_a_false_alarm():
+    """With the periodic checks switched off (one check at the very end), the run above the boundary ends in
+    garbage -- non-finite or far outside [0, 1] -- while the run below it ends smooth: the detector's verdict
+    matches what the fields do."""
+    for factor, diverges in ((1.1, True), (0.9, False)):
+        dt = factor * DT_C
+        sim = lone_cell(dt, "float64", check_every=10**6)
+        steps = n_steps(dt)
+        if diverges:
+            with pytest.raises(StabilityError):
+                sim.step(steps)
+            phi = sim.cell_fields()
+            assert not np.all(np.isfinite(phi)) or np.max(np.abs(phi - 0.5)) > 10, np.nanmax(np.abs(phi))
+        else:
+            sim.step(steps)
+            phi = sim.cell_fields()
+            assert np.all(np.isfinite(phi)) and np.max(np.abs(phi - 0.5)) < 0.55
+
+
+def test_detector_fires_within_one_check_interval():
+    """MODEL.md §6: a blow-up is detected within one check interval.  Checking every step gives the first step
+    at which the run is unhealthy (s1); with the default interval (10) the error comes at the first check at or
+    after s1.  Note: above the boundary the mode grows ~1.25x per step until phi leaves [-0.5, 1.5] and the cubic
+    term then runs away to inf/NaN in ~8 steps, so with check_every = 10 the fields may already be non-finite when
+    the error is raised (the error says so)."""
+    dt = 1.1 * DT_C
+    every_step = lone_cell(dt, "float64", check_every=1)
+    with pytest.raises(StabilityError) as first:
+        every_step.step(n_steps(dt))
+    s1 = first.value.step
+    default = lone_cell(dt, "float64")
+    every = default.numerics.check_every
+    assert every == 10
+    with pytest.raises(StabilityError) as err:
+        default.step(n_steps(dt))
+    assert s1 <= err.value.step < s1 + every
+    assert err.value.step == every * math.ceil(s1 / every)
+    assert ("non-finite" in str(err.value)) or ("outside [-0.5, 1.5]" in str(err.value)) or ("patch edge" in str(err.value))
