@@ -11,6 +11,10 @@ Provenance of DT_C: ``python scripts/stability_map.py`` (2026-12-13, warp-lang 1
 gave 0.6170 as well (first unstable 0.6209).  MODEL.md §6's estimate 1/(8 gamma lambda) is 0.625; the
 linearised limit with the double-well curvature, 1/(8 gamma lambda + 4 gamma / lambda), is 0.606.
 
+A second scene pins the boundary in a confluent tissue: 16 cells of the same parameters seeded at random (seed 1)
+on 54 x 54 (packing 1.10), sharp discs of radius 4 (MODEL.md §7); the map's row scene=tissue gave 0.6054 in
+float64 and in float32 (first unstable 0.6092).
+
 Tolerance: stable at 0.9 DT_C and unstable at 1.1 DT_C, i.e. the boundary is pinned to +-10 %.
 """
 
@@ -25,6 +29,7 @@ from warpcell.errors import StabilityError
 PAPER_PASSIVE = {"R": 8.0, "lambda": 4.0, "gamma": 0.05, "mu": 3.0, "kappa": 0.2, "xi": 1.0,
                  "zeta": 0.0, "K": 0.0, "J": 0.0, "integrator": "heun", "stencil": "5pt"}
 DT_C = 0.6170  # measured by scripts/stability_map.py, see the module docstring
+DT_C_TISSUE = 0.6054  # likewise, the 16-cell tissue
 T_RUN, MIN_STEPS, L = 100.0, 200, 64
 
 
@@ -107,3 +112,36 @@ def test_detector_fires_within_one_check_interval():
     assert s1 <= err.value.step < s1 + every
     assert err.value.step == every * math.ceil(s1 / every)
     assert ("non-finite" in str(err.value)) or ("outside [-0.5, 1.5]" in str(err.value)) or ("patch edge" in str(err.value))
+
+
+def tissue(dt, dtype):
+    return warpcell.Simulation.seeded(16, 54, 54, {**PAPER_PASSIVE, "dt": dt}, seed=1, device="cpu", dtype=dtype)
+
+
+@pytest.mark.parametrize("dtype", ["float64", "float32"])
+def test_tissue_boundary(dtype):
+    dt = 0.9 * DT_C_TISSUE
+    sim = tissue(dt, dtype)
+    sim.step(n_steps(dt))
+    phi = sim.cell_fields()
+    # compressed cells have phi up to ~1.11 (physical: the same at dt = 0.1, see test_tissue_near_boundary_is_accurate)
+    assert np.all(np.isfinite(phi)) and -0.05 < phi.min() and phi.max() < 1.2
+    dt = 1.1 * DT_C_TISSUE
+    sim = tissue(dt, dtype)
+    with pytest.raises(StabilityError) as err:
+        sim.step(n_steps(dt))
+    assert 0 < err.value.step <= n_steps(dt) and err.value.step % sim.numerics.check_every == 0
+
+
+def test_tissue_near_boundary_is_accurate():
+    """Stable is not enough: at 0.9 DT_C the tissue's fields stay close to a run at dt = 0.1 over the same time."""
+    dt = 0.9 * DT_C_TISSUE
+    steps = n_steps(dt)
+    near = tissue(dt, "float64")
+    near.step(steps)
+    fine = tissue(0.1, "float64")
+    fine.step(round(steps * dt / 0.1))
+    assert abs(near.time - fine.time) < 0.1
+    a, b = near.cell_fields(), fine.cell_fields()
+    assert abs(a.max() - b.max()) < 0.01
+    assert np.max(np.abs(a - b)) < 0.1  # the same cells in the same places (not a different state)
