@@ -193,6 +193,10 @@ FIELDS = ["sweep", "scene", "integrator", "stencil", "dtype", "gamma", "lambda",
           "seconds", "message"]
 
 
+NUMERIC = {"gamma", "lambda", "mu", "kappa", "gamma_lambda", "dt_est", "dt_lin", "dt_c", "dt_hi", "ratio_est",
+           "ratio_lin", "T"}
+
+
 def plot(rows, path):
     import matplotlib
 
@@ -216,7 +220,8 @@ def plot(rows, path):
                 ax.plot([r["gamma_lambda"] for r in sel], [r["dt_c"] for r in sel], ls, marker=markers[scene],
                         color=colours[(integ, st)], ms=5, lw=1,
                         label=f"{integ} {st} {scene} λ={lam:g}")
-    ax.set(xscale="log", yscale="log", xlabel="γλ", ylabel="largest stable Δt", title="Δt_c vs γλ (μ = 3; 10 at γ = 0.1)")
+    ax.set(xscale="log", yscale="log", xlabel="γλ", ylabel="largest stable Δt",
+           title="Δt_c vs γλ (μ = 3; 10 at γ = 0.1); Euler ≈ Heun")
     ax.legend(fontsize=6, ncol=2)
     for ax, sweep, key in ((axes[1], "mu", "mu"), (axes[2], "kappa", "kappa")):
         for (scene, integ, st) in sorted({(r["scene"], r["integrator"], r["stencil"]) for r in rows if r["sweep"] == sweep}):
@@ -229,6 +234,10 @@ def plot(rows, path):
         ax.set(xscale="log", yscale="log", xlabel=key if key != "mu" else "μ", ylabel="largest stable Δt",
                title=f"Δt_c vs {'μ' if key == 'mu' else 'κ'} at γ = 0.05, λ = 4")
         ax.legend(fontsize=7)
+    from matplotlib.ticker import NullFormatter
+
+    for ax in axes:
+        ax.xaxis.set_minor_formatter(NullFormatter())
     fig.tight_layout()
     os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
     fig.savefig(path, dpi=130)
@@ -245,7 +254,13 @@ def main(argv=None):
     ap.add_argument("--csv", default="docs/figures/stability_map.csv")
     ap.add_argument("--plot", default="docs/figures/stability_map.png")
     ap.add_argument("--no-plot", action="store_true")
+    ap.add_argument("--replot", action="store_true", help="only redraw the chart from an existing --csv")
     a = ap.parse_args(argv)
+    if a.replot:
+        with open(a.csv) as f:
+            rows = [{k: (float(v) if k in NUMERIC else v) for k, v in r.items()} for r in csv.DictReader(f)]
+        plot(rows, a.plot)
+        return rows
     todo = jobs(a.quick, a.dtype, a.T, a.rtol)
     t0 = time.perf_counter()
     if a.workers > 1:
