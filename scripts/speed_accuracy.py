@@ -86,6 +86,8 @@ def plot(rows, path, device_name):
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 2, figsize=(13, 5))
+    for ax in axes:
+        ax.set_prop_cycle(color=plt.cm.tab20.colors)
     for ax, key, label in ((axes[0], "err_max", "max |Δφ| at t = T"), (axes[1], "err_l2", "relative L2 error of φ")):
         for m in sorted({r["method"] for r in rows}, key=lambda s: (("9pt" in s), ("P=" in s), s)):
             for refname, ls in (("own", "-"), ("5pt", ":")):
@@ -122,7 +124,15 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="T = 4, dts 0.4 0.1 0.025, dt_ref 0.0125, no patch sweep")
     ap.add_argument("--csv", default="docs/figures/speed_accuracy.csv")
     ap.add_argument("--plot", default="docs/figures/speed_accuracy.png")
+    ap.add_argument("--replot", action="store_true", help="only redraw the chart from an existing --csv")
     a = ap.parse_args(argv)
+    if a.replot:
+        with open(a.csv) as f:
+            rows = [{k: (float(v) if k in ("dt", "err_max", "err_l2", "err_theta", "s_per_time") else v) for k, v in r.items()}
+                    for r in csv.DictReader(f)]
+        dev = wp.get_device(a.device)
+        plot(rows, a.plot, f"{dev.alias}: {dev.name}")
+        return rows
     if a.quick:
         a.T, a.dts, a.dt_ref, a.patches = 4.0, [0.4, 0.1, 0.025], 0.0125, []
     t0 = time.perf_counter()
