@@ -11,10 +11,13 @@ from warpcell.parameters import ModelParameters, Numerics
 def diagnose_health(health: np.ndarray, model: ModelParameters, numerics: Numerics, step: int, time: float) -> None:
     """Raise ``StabilityError`` for the first unhealthy cell in ``health`` (rows from ``Stepper.health``)."""
     bad, lo, hi, edge, area = (health[:, k] for k in range(5))
-    limit = 1.0 / (8.0 * model.gamma * model.lambda_) if model.gamma > 0 else float("inf")
+    # The Laplacian (diffusivity 2 gamma lambda) plus the double well's curvature: measured limits of a lone
+    # cell lie 2-4 % above this (docs/ACCURACY.md); tissues at small gamma lambda go unstable sooner.
+    g, lam = model.gamma, model.lambda_
+    limit = 1.0 / (8.0 * g * lam + 4.0 * g / lam) if g > 0 else float("inf")
     dt_hint = (
-        f"likely cause: dt = {numerics.dt:g} too large for gamma = {model.gamma:g}, lambda = {model.lambda_:g} "
-        f"(explicit limit ~ 1/(8 gamma lambda) = {limit:.3g}) or stiff area/repulsion terms (mu = {model.mu:g}, "
+        f"likely cause: dt = {numerics.dt:g} too large for gamma = {g:g}, lambda = {lam:g} "
+        f"(explicit limit ~ 1/(8 gamma lambda + 4 gamma/lambda) = {limit:.3g}) or stiff area/repulsion terms (mu = {model.mu:g}, "
         f"kappa = {model.kappa:g}); reduce dt"
     )
     where = f"step {step} (t = {time:g})"
