@@ -18,6 +18,7 @@ import warp as wp
 wp.config.log_level = 30  # warnings only: no init banner or module-load lines
 
 import warpcell  # noqa: E402
+from warpcell.device import resolve_device  # noqa: E402
 
 PAPER = {"R": 8.0, "lambda": 4.0, "gamma": 0.05, "mu": 3.0, "kappa": 0.2, "xi": 1.0,
          "zeta": 0.01, "K": 2e-5, "J": 4e-3, "dt": 0.2}
@@ -74,7 +75,7 @@ def main(argv=None):
     ap.add_argument("--integrator", default="heun")
     ap.add_argument("--csv", default=None)
     args = ap.parse_args(argv)
-    dev = warpcell.device.resolve_device(args.device)
+    dev = resolve_device(args.device)
     bw = copy_bandwidth(dev)
     print(f"warp {wp.__version__}, device {dev} ({dev.name}), copy bandwidth {bw / 1e9:.0f} GB/s", flush=True)
     rows = []
