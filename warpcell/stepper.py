@@ -160,7 +160,7 @@ class Stepper:
     def _capture(self, state: State):
         for kernel in self.kernels.all() + [self.euler_update, self.heun_update, self.centre_sums, self.recentre, self.shift_patches]:
             kernel.module.load(self.device)
-        with wp.ScopedCapture(device=self.device) as capture:
+        with wp.ScopedCapture(device=self.device, force_module_load=True) as capture:
             self._launch_step(state)
         self._graph, self._graph_state = capture.graph, state
 
