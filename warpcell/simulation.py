@@ -131,7 +131,7 @@ class Simulation:
         if steps <= 0:
             return
         passive = Stepper(self.model.passive(), self.numerics, self.state.n_cells, self.state.patch,
-                          self.state.Lx, self.state.Ly, self.scalar, self.device)
+                          self.state.Lx, self.state.Ly, self.scalar, self.device, workspace=self.stepper.ws)
         self._advance(passive, steps, passive.model)
         self.state.step, self.state.time = 0, 0.0
         self._diag_cache = None

@@ -57,7 +57,8 @@ class Workspace:
 class Stepper:
     """Advances a ``State`` by whole time steps with Heun (default) or explicit Euler."""
 
-    def __init__(self, model: ModelParameters, numerics: Numerics, N: int, P: int, Lx: int, Ly: int, scalar, device):
+    def __init__(self, model: ModelParameters, numerics: Numerics, N: int, P: int, Lx: int, Ly: int, scalar, device,
+                 workspace: Workspace | None = None):
         self.model, self.numerics = model, numerics
         self.N, self.P, self.Lx, self.Ly = N, P, Lx, Ly
         self.scalar, self.device = scalar, device
@@ -67,7 +68,7 @@ class Stepper:
         self.euler_update, self.heun_update = rates.build_updates(scalar)
         self.centre_sums, self.recentre, self.shift_patches = patches.build(scalar)
         self.cell_health = checks.build(scalar)
-        self.ws = Workspace(N, P, Lx, Ly, scalar, device)
+        self.ws = workspace or Workspace(N, P, Lx, Ly, scalar, device)  # shareable: steppers of one state never overlap
         # Serial CPU threads pay a per-thread cost: there each thread walks a whole patch row.
         self.nloop = P if device.is_cpu else 1
         self.node_dim = (N, P, P // self.nloop)
