@@ -1,4 +1,4 @@
-"""The ``warpcell`` command: run, resume, info, scenes.
+"""The ``warpcell`` command: run, resume, info, scenes, analyze, plot.
 
 Exit codes: 0 done; 2 bad input (scene, parameter, store) with a one-line message; 3 blow-up
 (stability error; the last good frame and checkpoint are kept); 130 interrupted (checkpoint written).
@@ -79,6 +79,37 @@ def cmd_scenes(args) -> int:
     return 0
 
 
+def cmd_analyze(args) -> int:
+    from warpcell.analysis.report import analyze_store, default_out
+
+    out = args.out or default_out(args.store)
+    r = analyze_store(args.store, out=out, width=args.width)
+    n = len(r["time"])
+    cols = [("time", "t", 9), ("step", "step", 9), ("n_plus", "+1/2", 5), ("n_minus", "-1/2", 5),
+            ("bend", "bend", 9), ("splay", "splay", 9), ("v_rms", "v_rms", 9), ("div_abs", "|div v|", 9),
+            ("vorticity_length", "l_omega", 8), ("empty_fraction", "empty", 7), ("area_ratio", "A/A0", 6)]
+
+    def fmt(v, w):
+        return f"{v:>{w}d}" if isinstance(v, int) else f"{v:>{w}.4g}"
+
+    print("  ".join(f"{h:>{w}}" for _, h, w in cols))
+    rows = range(n) if n <= 12 else sorted({round(j * (n - 1) / 11) for j in range(12)})
+    for i in rows:
+        print("  ".join(fmt(r[k][i].item(), w) for k, _, w in cols))
+    shown = f" ({len(rows)} of {n} frames shown)" if len(rows) < n else ""
+    print(f"warpcell: {n} frames analysed (width {args.width}){shown}; wrote {out}")
+    return 0
+
+
+def cmd_plot(args) -> int:
+    from warpcell.analysis.report import plot_store
+
+    out = args.out or os.path.normpath(args.store).rstrip(os.sep) + ".plots"
+    for path in plot_store(args.store, out, frame=args.frame, movie=args.movie, width=args.width):
+        print(path)
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="warpcell", description="Multi-phase-field simulation of cell monolayers on Warp.")
     sub = p.add_subparsers(dest="command", required=True)
@@ -100,6 +131,18 @@ def parser() -> argparse.ArgumentParser:
     i.add_argument("store")
     i.set_defaults(func=cmd_info)
     sub.add_parser("scenes", help="list the shipped scene presets").set_defaults(func=cmd_scenes)
+    a = sub.add_parser("analyze", help="per-frame observables of a trajectory into STORE.analysis.zarr")
+    a.add_argument("store")
+    a.add_argument("--out", default=None, help="the analysis store to write (default: STORE.analysis.zarr)")
+    a.add_argument("--width", type=int, default=24, help="coarse-graining width in nodes (default 24, the paper's)")
+    a.set_defaults(func=cmd_analyze)
+    pl = sub.add_parser("plot", help="PNG snapshots of one frame (and a movie of all frames)")
+    pl.add_argument("store")
+    pl.add_argument("--out", default=None, help="directory for the images (default: STORE.plots)")
+    pl.add_argument("--frame", type=int, default=-1, help="frame index, negative from the end (default -1, the last)")
+    pl.add_argument("--movie", action="store_true", help="also a movie over all frames (MP4 with ffmpeg, else GIF)")
+    pl.add_argument("--width", type=int, default=24, help="coarse-graining width for the director and defects")
+    pl.set_defaults(func=cmd_plot)
     return p
 
 

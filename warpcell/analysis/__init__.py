@@ -8,6 +8,7 @@ from .gaps import cell_area_distribution, empty_fraction, gap_areas
 from .lattice import ddx, ddy, label_periodic, minimum_image, region_areas
 from .nematic import bend_splay, bend_splay_density, director
 from .plotting import plot_flow, plot_nematic, plot_phi, write_movie
+from .report import analyze_store, plot_store
 from .topology import Defects, defects, winding
 from .tracking import (Track, defect_density, defect_speeds, diffusion_exponent,
                        msd_from_creation, pair_creation_rate, track_defects)
@@ -22,6 +23,7 @@ __all__ = [
     "bend_splay", "bend_splay_density", "director",
     "Defects", "defects", "winding",
     "plot_flow", "plot_nematic", "plot_phi", "write_movie",
+    "analyze_store", "plot_store",
     "Track", "defect_density", "defect_speeds", "diffusion_exponent", "msd_from_creation",
     "pair_creation_rate", "track_defects",
 ]
