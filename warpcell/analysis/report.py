@@ -173,12 +173,9 @@ def plot_store(store, out_dir, frame=-1, movie=False, width=24, step=None) -> li
 
     ``nematic_<i>.png``: director of the ``width``-averaged Q with its defects (+½ green
     circles, −½ blue triangles); ``phi_<i>.png``: Σφ; ``flow_<i>.png``: vorticity with
-    velocity arrows (``i`` = frame index). With ``movie=True`` also ``movie.mp4`` (ffmpeg on
+    velocity arrows (``i`` = frame index), on an Agg canvas (the pyplot backend is untouched). With ``movie=True`` also ``movie.mp4`` (ffmpeg on
     PATH) or ``movie.gif`` over all frames, one row of the three panels per frame.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
