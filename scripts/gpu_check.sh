@@ -1,10 +1,13 @@
 #!/usr/bin/env bash
 # One device-tool call: the engine's tests on CUDA (correctness first), then the throughput benchmark.
 # Expects warp-lang and zarr in /tmp/site (../shared/gpu/stage-wheels.sh); writes logs to $OUT.
+# There is no pip install there: /tmp/pkg mirrors the installed layout (kernels/ -> warpcell/kernels).
 set -o pipefail
-mkdir -p /tmp/pkg && rm -rf /tmp/pkg/warpcell && cp -r warpcell /tmp/pkg/ && cp -r kernels /tmp/pkg/warpcell/kernels
-export PYTHONPATH=/tmp/site:/tmp/pkg PYTHONUNBUFFERED=1 OUT=${OUT:-/tmp/out}
+OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"
+rm -rf /tmp/pkg && mkdir -p /tmp/pkg && cp -r warpcell tests scripts pyproject.toml /tmp/pkg/ && cp -r kernels /tmp/pkg/warpcell/kernels
+cd /tmp/pkg || exit 1
+export PYTHONPATH=/tmp/site:/tmp/pkg PYTHONUNBUFFERED=1
 nvidia-smi --query-gpu=name,memory.total,driver_version,clocks.max.sm --format=csv
-WARPCELL_TEST_DEVICE=cuda timeout ${TEST_TIMEOUT:-300} python3 -m pytest -q -p no:cacheprovider \
-  tests/test_reference.py tests/test_physics.py tests/test_stability.py 2>&1 | tee $OUT/cuda_tests.log
-python3 scripts/bench.py --device cuda --cells ${CELLS:-896 3584 14336 57344} --steps ${STEPS:-500} --csv $OUT/bench.csv 2>&1 | tee $OUT/bench.log
+WARPCELL_TEST_DEVICE=cuda timeout "${TEST_TIMEOUT:-300}" python3 -m pytest -q -p no:cacheprovider \
+  tests/test_reference.py tests/test_physics.py tests/test_stability.py 2>&1 | tee "$OUT/cuda_tests.log"
+python3 scripts/bench.py --device cuda --cells ${CELLS:-896 3584 14336 57344} --steps "${STEPS:-500}" --csv "$OUT/bench.csv" 2>&1 | tee "$OUT/bench.log"
