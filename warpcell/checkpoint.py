@@ -37,6 +37,7 @@ from typing import Any
 
 import numpy as np
 
+from . import __version__
 from .errors import StoreError
 
 __all__ = [
@@ -60,15 +61,6 @@ _ARRAY_NAME_RE = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.-]*$")
 
 class CheckpointFallbackWarning(UserWarning):
     """load_checkpoint(fallback=True) loaded an older checkpoint than LATEST names."""
-
-
-def _version() -> str:
-    try:
-        from importlib.metadata import version
-
-        return version("warpcell")
-    except Exception:  # pragma: no cover - not installed
-        return "unknown"
 
 
 def array_sha256(a: np.ndarray) -> str:
@@ -228,7 +220,7 @@ def save_checkpoint(directory: str | os.PathLike, arrays: dict[str, np.ndarray],
     root.attrs.update({
         "format": FORMAT,
         "format_version": FORMAT_VERSION,
-        "warpcell_version": _version(),
+        "warpcell_version": __version__,
         "step": step,
         "arrays": manifest,
         "meta": meta_json,

@@ -24,10 +24,13 @@ CELL_SERIES = ("x", "y", "area", "theta", "vx", "vy", "Fx", "Fy", "tau", "omega"
 
 
 def _precision(dtype, numerics: Numerics) -> str:
+    """``dtype`` as 'float32'/'float64' (a string, a numpy or a Warp float type); None keeps the numerics'."""
     if dtype is None:
         return numerics.precision
-    name = getattr(dtype, "__name__", None) or str(dtype)
-    name = np.dtype(name).name if name in ("float32", "float64") or isinstance(dtype, type) and issubclass(dtype, np.floating) else name
+    try:
+        name = np.dtype(getattr(dtype, "__name__", dtype)).name
+    except TypeError:
+        name = str(dtype)
     if name not in ("float32", "float64"):
         raise ParameterError(f"dtype {dtype!r} is not allowed: use 'float32' or 'float64'")
     return name

@@ -32,6 +32,7 @@ from typing import Any, Iterable
 
 import numpy as np
 
+from . import __version__
 from .errors import StoreError
 
 __all__ = [
@@ -53,15 +54,6 @@ CELL_PREFIX = "cell_"
 _RESERVED = {"format", "format_version", "warpcell_version", "Lx", "Ly", "N", "dtype",
              "field_names", "cell_names", "frames_complete"}
 _CKE = {"name": "default", "configuration": {"separator": "/"}}
-
-
-def _version() -> str:
-    try:
-        from importlib.metadata import version
-
-        return version("warpcell")
-    except Exception:  # pragma: no cover
-        return "unknown"
 
 
 def _fsync(path: str) -> None:
@@ -214,7 +206,7 @@ class TrajectoryWriter:
         root_attrs = {
             "format": FORMAT,
             "format_version": FORMAT_VERSION,
-            "warpcell_version": _version(),
+            "warpcell_version": __version__,
             "Lx": int(Lx), "Ly": int(Ly), "N": int(N),
             "dtype": dt.name,
             "field_names": list(field_names),
