@@ -10,4 +10,4 @@ export PYTHONPATH=/tmp/site:/tmp/pkg PYTHONUNBUFFERED=1
 nvidia-smi --query-gpu=name,memory.total,driver_version,clocks.max.sm --format=csv
 WARPCELL_TEST_DEVICE=cuda timeout "${TEST_TIMEOUT:-300}" python3 -m pytest -q -p no:cacheprovider \
   tests/test_reference.py tests/test_physics.py tests/test_stability.py 2>&1 | tee "$OUT/cuda_tests.log"
-python3 scripts/bench.py --device cuda --cells ${CELLS:-896 3584 14336 57344} --steps "${STEPS:-500}" --csv "$OUT/bench.csv" 2>&1 | tee "$OUT/bench.log"
+python3 scripts/bench.py --device cuda --cells ${CELLS:-896 3584 14336 57344} --steps "${STEPS:-500}" --row-loop "${ROW_LOOP:-auto}" --csv "$OUT/bench.csv" 2>&1 | tee "$OUT/bench.log"

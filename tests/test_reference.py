@@ -59,3 +59,15 @@ def test_zero_coefficients_compile_out_and_agree(active_start, device):
         sim, ref, _ = _run_both(phi, theta, params, device, "float64", steps=5)
         assert _rel(sim.cell_fields(), ref.phi) < 1e-10, off
         assert _rel(sim.theta + 1, ref.theta + 1) < 1e-10, off
+
+
+def test_row_and_node_launch_layouts_agree(active_start, device):
+    """One thread per patch row (CPU default) or per node (CUDA default): the same discrete equations."""
+    phi, theta = active_start
+    out = []
+    for rows in (True, False):
+        sim = warpcell.Simulation.from_fields(phi, theta, ACTIVE, device=device, dtype="float64")
+        sim.stepper.use_row_loop(rows)
+        sim.step(10)
+        out.append((sim.cell_fields(), sim.theta))
+    assert _rel(out[0][0], out[1][0]) < 1e-12 and _rel(out[0][1], out[1][1]) < 1e-12

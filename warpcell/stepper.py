@@ -70,8 +70,13 @@ class Stepper:
         self.cell_health = checks.build(scalar)
         self.ws = workspace or Workspace(N, P, Lx, Ly, scalar, device)  # shareable: steppers of one state never overlap
         # Serial CPU threads pay a per-thread cost: there each thread walks a whole patch row.
-        self.nloop = P if device.is_cpu else 1
-        self.node_dim = (N, P, P // self.nloop)
+        self.use_row_loop(device.is_cpu)
+
+    def use_row_loop(self, on: bool) -> None:
+        """One thread per patch row (on) or per patch node (off): same kernels, same sums per cell up to
+        the order of float atomics; fewer threads but P-fold fewer atomics on per-cell integrals."""
+        self.nloop = self.P if on else 1
+        self.node_dim = (self.N, self.P, self.P // self.nloop)
         self._graph = None
         self._graph_state = None
 
