@@ -1,4 +1,6 @@
-"""Per-cell integrals over the patch: interface force F_i, alignment torque tau_i, vorticity torque omega_i."""
+"""Per-cell integrals over the patch: interface force F_i, alignment torque tau_i, vorticity torque omega_i.
+
+One block of ``block`` threads per cell, reduced with ``wp.tile_sum`` (see ``kernels/tissue.py``)."""
 
 import functools
 
@@ -21,24 +23,28 @@ def build(scalar, terms: Terms, nine_point: bool):
         pressure: wp.array2d(dtype=scalar),
         Qxx: wp.array2d(dtype=scalar),
         Qxy: wp.array2d(dtype=scalar),
-        nloop: int,
         zeta: scalar,
         inv_lambda: scalar,
+        block: int,
         force: wp.array2d(dtype=scalar),
         torque: wp.array(dtype=scalar),
     ):
-        """F_i = sum P grad phi_i + zeta Q . grad phi_i;  tau_i = (1/lambda) sum phi_i Q_i ^ Q."""
-        i, r, t = wp.tid()
+        """F_i = sum P grad phi_i + zeta Q . grad phi_i;  tau_i = (1/lambda) sum phi_i Q_i ^ Q (one block per cell)."""
+        tid = wp.tid()
+        i = tid // block
+        lane = tid - i * block
+        P = phi.shape[1]
         Ly = pressure.shape[0]
         Lx = pressure.shape[1]
-        y = wrap_once(origin[i, 1] + r, Ly)
         c2 = wp.cos(scalar(2.0) * theta[i])
         s2 = wp.sin(scalar(2.0) * theta[i])
         fx = scalar(0.0)
         fy = scalar(0.0)
         tq = scalar(0.0)
-        for k in range(nloop):
-            c = t * nloop + k
+        for j in range(lane, P * P, block):
+            r = j // P
+            c = j - r * P
+            y = wrap_once(origin[i, 1] + r, Ly)
             x = wrap_once(origin[i, 0] + c, Lx)
             if wp.static(terms.force):
                 g = gradient(phi, i, r, c)
@@ -54,10 +60,15 @@ def build(scalar, terms: Terms, nine_point: bool):
             if wp.static(terms.torque):
                 tq += phi[i, r, c] * (c2 * Qxy[y, x] - s2 * Qxx[y, x])
         if wp.static(terms.force):
-            wp.atomic_add(force, i, 0, fx)
-            wp.atomic_add(force, i, 1, fy)
+            sx = wp.tile_sum(wp.tile(fx))
+            sy = wp.tile_sum(wp.tile(fy))
+            if lane == 0:
+                force[i, 0] = sx[0]
+                force[i, 1] = sy[0]
         if wp.static(terms.torque):
-            wp.atomic_add(torque, i, tq * inv_lambda)
+            st = wp.tile_sum(wp.tile(tq))
+            if lane == 0:
+                torque[i] = st[0] * inv_lambda
 
     @wp.kernel(module="unique")
     def vorticity_torque(
@@ -65,20 +76,26 @@ def build(scalar, terms: Terms, nine_point: bool):
         origin: wp.array2d(dtype=wp.int32),
         vx: wp.array2d(dtype=scalar),
         vy: wp.array2d(dtype=scalar),
-        nloop: int,
+        block: int,
         omega: wp.array(dtype=scalar),
     ):
-        """omega_i = sum (v_x d_y phi_i - v_y d_x phi_i): the tissue vorticity seen by cell i."""
-        i, r, t = wp.tid()
+        """omega_i = sum (v_x d_y phi_i - v_y d_x phi_i): the tissue vorticity seen by cell i (one block per cell)."""
+        tid = wp.tid()
+        i = tid // block
+        lane = tid - i * block
+        P = phi.shape[1]
         Ly = vx.shape[0]
         Lx = vx.shape[1]
-        y = wrap_once(origin[i, 1] + r, Ly)
         w = scalar(0.0)
-        for k in range(nloop):
-            c = t * nloop + k
+        for j in range(lane, P * P, block):
+            r = j // P
+            c = j - r * P
+            y = wrap_once(origin[i, 1] + r, Ly)
             x = wrap_once(origin[i, 0] + c, Lx)
             g = gradient(phi, i, r, c)
             w += vx[y, x] * g[1] - vy[y, x] * g[0]
-        wp.atomic_add(omega, i, w)
+        sw = wp.tile_sum(wp.tile(w))
+        if lane == 0:
+            omega[i] = sw[0]
 
     return force_and_torque, vorticity_torque

@@ -15,31 +15,38 @@ def build(scalar):
         origin: wp.array2d(dtype=wp.int32),
         Lx: int,
         Ly: int,
-        nloop: int,
+        block: int,
         sums: wp.array2d(dtype=scalar),
     ):
-        """Per cell: sum phi cos/sin(2 pi x / Lx) and cos/sin(2 pi y / Ly), for the periodic mean."""
-        i, r, t = wp.tid()
+        """Per cell: sum phi cos/sin(2 pi x / Lx) and cos/sin(2 pi y / Ly), for the periodic mean (one block per cell)."""
+        tid = wp.tid()
+        i = tid // block
+        lane = tid - i * block
+        P = phi.shape[1]
         two_pi = scalar(6.283185307179586)
-        y = wrap_once(origin[i, 1] + r, Ly)
-        ay = two_pi * scalar(y) / scalar(Ly)
-        cy = wp.cos(ay)
-        sy = wp.sin(ay)
         scx = scalar(0.0)
         ssx = scalar(0.0)
-        m = scalar(0.0)
-        for k in range(nloop):
-            c = t * nloop + k
+        scy = scalar(0.0)
+        ssy = scalar(0.0)
+        for j in range(lane, P * P, block):
+            r = j // P
+            c = j - r * P
             p = phi[i, r, c]
-            x = wrap_once(origin[i, 0] + c, Lx)
-            ax = two_pi * scalar(x) / scalar(Lx)
+            ax = two_pi * scalar(wrap_once(origin[i, 0] + c, Lx)) / scalar(Lx)
+            ay = two_pi * scalar(wrap_once(origin[i, 1] + r, Ly)) / scalar(Ly)
             scx += p * wp.cos(ax)
             ssx += p * wp.sin(ax)
-            m += p
-        wp.atomic_add(sums, i, 0, scx)
-        wp.atomic_add(sums, i, 1, ssx)
-        wp.atomic_add(sums, i, 2, m * cy)
-        wp.atomic_add(sums, i, 3, m * sy)
+            scy += p * wp.cos(ay)
+            ssy += p * wp.sin(ay)
+        t0 = wp.tile_sum(wp.tile(scx))
+        t1 = wp.tile_sum(wp.tile(ssx))
+        t2 = wp.tile_sum(wp.tile(scy))
+        t3 = wp.tile_sum(wp.tile(ssy))
+        if lane == 0:
+            sums[i, 0] = t0[0]
+            sums[i, 1] = t1[0]
+            sums[i, 2] = t2[0]
+            sums[i, 3] = t3[0]
 
     @wp.kernel(module="unique")
     def recentre(

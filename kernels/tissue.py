@@ -1,8 +1,11 @@
 """Tissue fields on the full lattice: sums over cells (MODEL.md §4 steps 1 and 4) and the stress.
 
-Node kernels run on the launch shape ``(N, P, P // nloop)``; each thread walks ``nloop``
-consecutive patch columns (``nloop = 1`` on CUDA, ``nloop = P`` on the serial CPU device: same
-source, same results).
+Launch layouts (same source on every device, see ``warpcell.stepper``):
+- node kernels run on ``(N, P, P // nloop)``; each thread walks ``nloop`` consecutive patch
+  columns (``nloop = 1`` on CUDA, ``nloop = P`` on the serial CPU device);
+- kernels that also integrate over a cell (here A_i) run one block of ``block`` threads per cell
+  (``dim = N * block``); the lanes stride over the patch and ``wp.tile_sum`` reduces them, so a
+  per-cell integral is one plain store instead of P^2 contended atomics (``block = 1`` on CPU).
 """
 
 import functools
@@ -20,7 +23,7 @@ def build(scalar, terms: Terms):
         phi: wp.array3d(dtype=scalar),
         theta: wp.array(dtype=scalar),
         origin: wp.array2d(dtype=wp.int32),
-        nloop: int,
+        block: int,
         sum_phi2: wp.array2d(dtype=scalar),
         sum_phi: wp.array2d(dtype=scalar),
         Qxx: wp.array2d(dtype=scalar),
@@ -28,16 +31,20 @@ def build(scalar, terms: Terms):
         area: wp.array(dtype=scalar),
     ):
         """A_i = sum phi_i^2 and the tissue sums sum(phi^2), Q (and sum(phi) for output)."""
-        i, r, t = wp.tid()
+        tid = wp.tid()
+        i = tid // block
+        lane = tid - i * block
+        P = phi.shape[1]
         Ly = sum_phi2.shape[0]
         Lx = sum_phi2.shape[1]
-        y = wrap_once(origin[i, 1] + r, Ly)
         c2 = wp.cos(scalar(2.0) * theta[i])
         s2 = wp.sin(scalar(2.0) * theta[i])
         a = scalar(0.0)
-        for k in range(nloop):
-            c = t * nloop + k
+        for j in range(lane, P * P, block):
+            r = j // P
+            c = j - r * P
             p = phi[i, r, c]
+            y = wrap_once(origin[i, 1] + r, Ly)
             x = wrap_once(origin[i, 0] + c, Lx)
             wp.atomic_add(sum_phi2, y, x, p * p)
             if wp.static(terms.nematic):
@@ -46,7 +53,34 @@ def build(scalar, terms: Terms):
             if wp.static(terms.diagnostics):
                 wp.atomic_add(sum_phi, y, x, p)
             a += p * p
-        wp.atomic_add(area, i, a)
+        total = wp.tile_sum(wp.tile(a))
+        if lane == 0:
+            area[i] = total[0]
+
+    @wp.kernel(module="unique")
+    def clear_tissue(
+        sum_phi2: wp.array2d(dtype=scalar),
+        sum_phi: wp.array2d(dtype=scalar),
+        Qxx: wp.array2d(dtype=scalar),
+        Qxy: wp.array2d(dtype=scalar),
+        pressure: wp.array2d(dtype=scalar),
+        vx: wp.array2d(dtype=scalar),
+        vy: wp.array2d(dtype=scalar),
+    ):
+        """Zero every lattice accumulator this term set uses, in one launch instead of one memset each."""
+        y, x = wp.tid()
+        zero = scalar(0.0)
+        sum_phi2[y, x] = zero
+        if wp.static(terms.nematic):
+            Qxx[y, x] = zero
+            Qxy[y, x] = zero
+        if wp.static(terms.diagnostics):
+            sum_phi[y, x] = zero
+        if wp.static(terms.repulsion):
+            pressure[y, x] = zero
+        if wp.static(terms.vorticity_torque):
+            vx[y, x] = zero
+            vy[y, x] = zero
 
     @wp.kernel(module="unique")
     def tissue_velocity(
@@ -89,4 +123,4 @@ def build(scalar, terms: Terms):
         sxy[y, x] = -zeta * Qxy[y, x]
         syy[y, x] = -p + zeta * Qxx[y, x]
 
-    return tissue_sums, tissue_velocity, tissue_stress
+    return clear_tissue, tissue_sums, tissue_velocity, tissue_stress

@@ -126,8 +126,6 @@ def test_alignment_torque_aligns_directors(device):
 
 def test_vorticity_torque_has_sign_of_vorticity(device):
     """omega_i = sum(v_x d_y phi - v_y d_x phi) = sum phi_i (curl v): for a solid rotation, 2 Omega sum phi_i."""
-    import warp as wp
-
     L = 40
     sim = warpcell.Simulation.from_fields(disc(L, (20, 20), 6)[None], [0.0], {**PASSIVE, "R": 6.0, "lambda": 2.0},
                                           device=device, dtype="float64")
@@ -136,9 +134,7 @@ def test_vorticity_torque_has_sign_of_vorticity(device):
     for Omega in (0.01, -0.02):
         ws.vx.assign(-Omega * (Y - 20.0))
         ws.vy.assign(Omega * (X - 20.0))
-        ws.omega.zero_()
-        kern = st.diagnostic_kernels.vorticity_torque
-        wp.launch(kern, st.node_dim, [sim.state.phi, sim.state.origin, ws.vx, ws.vy, st.nloop], [ws.omega], device=st.device)
+        st.launch_per_cell(st.diagnostic_kernels.vorticity_torque, [sim.state.phi, sim.state.origin, ws.vx, ws.vy], [ws.omega])
         omega = ws.omega.numpy()[0]
         assert np.sign(omega) == np.sign(Omega)
         np.testing.assert_allclose(omega, 2 * Omega * sim.cell_fields()[0].sum(), rtol=1e-10)

@@ -14,12 +14,15 @@ from warpcell.parameters import ModelParameters, Numerics
 from warpcell.state import State
 
 
+CUDA_CELL_BLOCK = 256  # threads per cell for the kernels that integrate over a patch
+
+
 class _Kernels:
     """One specialised build of every stage for a term set, stencil and scalar type."""
 
     def __init__(self, scalar, terms, nine_point: bool):
         self.terms = terms
-        self.tissue_sums, self.tissue_velocity, self.tissue_stress = tissue.build(scalar, terms)
+        self.clear_tissue, self.tissue_sums, self.tissue_velocity, self.tissue_stress = tissue.build(scalar, terms)
         self.free_energy = free_energy.build(scalar, terms, nine_point)
         self.force_and_torque, self.vorticity_torque = forces.build(scalar, terms, nine_point)
         self.phase_rate, self.angle_rate = rates.build(scalar, terms, nine_point)
@@ -71,6 +74,8 @@ class Stepper:
         self.ws = workspace or Workspace(N, P, Lx, Ly, scalar, device)  # shareable: steppers of one state never overlap
         # Serial CPU threads pay a per-thread cost: there each thread walks a whole patch row.
         self.use_row_loop(device.is_cpu)
+        # Per-cell integrals: one block per cell reduced with tile_sum (a single thread per cell on CPU).
+        self.block = 1 if device.is_cpu else CUDA_CELL_BLOCK
 
     def use_row_loop(self, on: bool) -> None:
         """One thread per patch row (on) or per patch node (off): same kernels, same sums per cell up to
@@ -80,22 +85,18 @@ class Stepper:
         self._graph = None
         self._graph_state = None
 
+    def launch_per_cell(self, kernel, inputs, outputs):
+        """Launch a kernel that integrates over each cell's patch: one block of ``self.block`` lanes per cell."""
+        wp.launch(kernel, self.N * self.block, inputs + [self.block], outputs, device=self.device, block_dim=self.block)
+
     # -- one evaluation of the rates -------------------------------------------------------------
     def evaluate(self, phi, theta, origin, k_phi, k_theta, kernels=None):
         """Rates k_phi, k_theta of the state (phi, theta); every quantity from this same state."""
         k = kernels or self.kernels
         t, ws, m, dev, s = k.terms, self.ws, self.model, self.device, self.scalar
         dim, nloop = self.node_dim, self.nloop
-        ws.sum_phi2.zero_()
-        ws.area.zero_()
-        if t.nematic:
-            ws.Qxx.zero_()
-            ws.Qxy.zero_()
-        if t.diagnostics:
-            ws.sum_phi.zero_()
-        wp.launch(k.tissue_sums, dim, [phi, theta, origin, nloop], [ws.sum_phi2, ws.sum_phi, ws.Qxx, ws.Qxy, ws.area], device=dev)
-        if t.repulsion:
-            ws.pressure.zero_()
+        wp.launch(k.clear_tissue, (self.Ly, self.Lx), [], [ws.sum_phi2, ws.sum_phi, ws.Qxx, ws.Qxy, ws.pressure, ws.vx, ws.vy], device=dev)
+        self.launch_per_cell(k.tissue_sums, [phi, theta, origin], [ws.sum_phi2, ws.sum_phi, ws.Qxx, ws.Qxy, ws.area])
         wp.launch(
             k.free_energy,
             dim,
@@ -105,21 +106,12 @@ class Stepper:
             device=dev,
         )
         if t.force or t.torque:
-            ws.force.zero_()
-            ws.torque.zero_()
-            wp.launch(
-                k.force_and_torque,
-                dim,
-                [phi, theta, origin, ws.pressure, ws.Qxx, ws.Qxy, nloop, s(m.zeta), s(1 / m.lambda_)],
-                [ws.force, ws.torque],
-                device=dev,
-            )
+            # Per-cell integrals are stored, not accumulated: no zeroing needed.
+            self.launch_per_cell(k.force_and_torque, [phi, theta, origin, ws.pressure, ws.Qxx, ws.Qxy, s(m.zeta), s(1 / m.lambda_)],
+                                 [ws.force, ws.torque])
         if t.vorticity_torque:
-            ws.vx.zero_()
-            ws.vy.zero_()
-            ws.omega.zero_()
             wp.launch(k.tissue_velocity, dim, [phi, origin, ws.force, s(1 / m.xi), nloop], [ws.vx, ws.vy], device=dev)
-            wp.launch(k.vorticity_torque, dim, [phi, origin, ws.vx, ws.vy, nloop], [ws.omega], device=dev)
+            self.launch_per_cell(k.vorticity_torque, [phi, origin, ws.vx, ws.vy], [ws.omega])
         wp.launch(k.phase_rate, dim, [phi, ws.dF, ws.force, s(1 / m.xi), nloop], [k_phi], device=dev)
         wp.launch(k.angle_rate, self.N, [ws.torque, ws.omega, s(m.K), s(m.J)], [k_theta], device=dev)
 
@@ -145,8 +137,7 @@ class Stepper:
     def move_patches(self, src, origin, dst):
         """Recentre every patch on its cell's periodic centre of mass, by whole nodes (src -> dst)."""
         ws, dev = self.ws, self.device
-        ws.centre_sums.zero_()
-        wp.launch(self.centre_sums, self.node_dim, [src, origin, self.Lx, self.Ly, self.nloop], [ws.centre_sums], device=dev)
+        self.launch_per_cell(self.centre_sums, [src, origin, self.Lx, self.Ly], [ws.centre_sums])
         wp.launch(self.recentre, self.N, [ws.centre_sums, self.Lx, self.Ly, self.P // 2], [origin, ws.shift, ws.centre], device=dev)
         wp.launch(self.shift_patches, self.node_dim, [src, ws.shift, self.nloop], [dst], device=dev)
 
@@ -182,8 +173,7 @@ class Stepper:
             [ws.sxx, ws.sxy, ws.syy],
             device=self.device,
         )
-        ws.centre_sums.zero_()
-        wp.launch(self.centre_sums, self.node_dim, [state.phi, state.origin, self.Lx, self.Ly, self.nloop], [ws.centre_sums], device=self.device)
+        self.launch_per_cell(self.centre_sums, [state.phi, state.origin, self.Lx, self.Ly], [ws.centre_sums])
         return ws
 
     def health(self, state: State) -> np.ndarray:
