@@ -20,6 +20,7 @@ def build(scalar, terms: Terms, nine_point: bool):
         phi: wp.array3d(dtype=scalar),
         theta: wp.array(dtype=scalar),
         origin: wp.array2d(dtype=wp.int32),
+        Ly: int,
         pressure: wp.array2d(dtype=scalar),
         Qxx: wp.array2d(dtype=scalar),
         Qxy: wp.array2d(dtype=scalar),
@@ -34,7 +35,6 @@ def build(scalar, terms: Terms, nine_point: bool):
         i = tid // block
         lane = tid - i * block
         P = phi.shape[1]
-        Ly = pressure.shape[0]
         Lx = pressure.shape[1]
         c2 = wp.cos(scalar(2.0) * theta[i])
         s2 = wp.sin(scalar(2.0) * theta[i])
@@ -44,7 +44,7 @@ def build(scalar, terms: Terms, nine_point: bool):
         for j in range(lane, P * P, block):
             r = j // P
             c = j - r * P
-            y = wrap_once(origin[i, 1] + r, Ly)
+            y = origin[i, 2] + wrap_once(origin[i, 1] + r, Ly)
             x = wrap_once(origin[i, 0] + c, Lx)
             if wp.static(terms.force):
                 g = gradient(phi, i, r, c)
@@ -74,6 +74,7 @@ def build(scalar, terms: Terms, nine_point: bool):
     def vorticity_torque(
         phi: wp.array3d(dtype=scalar),
         origin: wp.array2d(dtype=wp.int32),
+        Ly: int,
         vx: wp.array2d(dtype=scalar),
         vy: wp.array2d(dtype=scalar),
         block: int,
@@ -84,13 +85,12 @@ def build(scalar, terms: Terms, nine_point: bool):
         i = tid // block
         lane = tid - i * block
         P = phi.shape[1]
-        Ly = vx.shape[0]
         Lx = vx.shape[1]
         w = scalar(0.0)
         for j in range(lane, P * P, block):
             r = j // P
             c = j - r * P
-            y = wrap_once(origin[i, 1] + r, Ly)
+            y = origin[i, 2] + wrap_once(origin[i, 1] + r, Ly)
             x = wrap_once(origin[i, 0] + c, Lx)
             g = gradient(phi, i, r, c)
             w += vx[y, x] * g[1] - vy[y, x] * g[0]

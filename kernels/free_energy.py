@@ -17,6 +17,7 @@ def build(scalar, terms: Terms, nine_point: bool):
     def free_energy(
         phi: wp.array3d(dtype=scalar),
         origin: wp.array2d(dtype=wp.int32),
+        Ly: int,
         area: wp.array(dtype=scalar),
         sum_phi2: wp.array2d(dtype=scalar),
         nloop: int,
@@ -29,9 +30,8 @@ def build(scalar, terms: Terms, nine_point: bool):
         pressure: wp.array2d(dtype=scalar),
     ):
         i, r, t = wp.tid()
-        Ly = sum_phi2.shape[0]
         Lx = sum_phi2.shape[1]
-        y = wrap_once(origin[i, 1] + r, Ly)
+        y = origin[i, 2] + wrap_once(origin[i, 1] + r, Ly)
         area_term = scalar(0.0)
         if wp.static(terms.area):
             area_term = area_coef * (scalar(1.0) - area[i] * inv_A0)

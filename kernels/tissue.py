@@ -23,6 +23,7 @@ def build(scalar, terms: Terms):
         phi: wp.array3d(dtype=scalar),
         theta: wp.array(dtype=scalar),
         origin: wp.array2d(dtype=wp.int32),
+        Ly: int,
         block: int,
         sum_phi2: wp.array2d(dtype=scalar),
         sum_phi: wp.array2d(dtype=scalar),
@@ -35,7 +36,6 @@ def build(scalar, terms: Terms):
         i = tid // block
         lane = tid - i * block
         P = phi.shape[1]
-        Ly = sum_phi2.shape[0]
         Lx = sum_phi2.shape[1]
         c2 = wp.cos(scalar(2.0) * theta[i])
         s2 = wp.sin(scalar(2.0) * theta[i])
@@ -44,7 +44,7 @@ def build(scalar, terms: Terms):
             r = j // P
             c = j - r * P
             p = phi[i, r, c]
-            y = wrap_once(origin[i, 1] + r, Ly)
+            y = origin[i, 2] + wrap_once(origin[i, 1] + r, Ly)
             x = wrap_once(origin[i, 0] + c, Lx)
             wp.atomic_add(sum_phi2, y, x, p * p)
             if wp.static(terms.nematic):
@@ -86,6 +86,7 @@ def build(scalar, terms: Terms):
     def tissue_velocity(
         phi: wp.array3d(dtype=scalar),
         origin: wp.array2d(dtype=wp.int32),
+        Ly: int,
         force: wp.array2d(dtype=scalar),
         inv_xi: scalar,
         nloop: int,
@@ -94,9 +95,8 @@ def build(scalar, terms: Terms):
     ):
         """v(x) = sum_i phi_i v_i with v_i = F_i / xi of this same evaluation."""
         i, r, t = wp.tid()
-        Ly = vx.shape[0]
         Lx = vx.shape[1]
-        y = wrap_once(origin[i, 1] + r, Ly)
+        y = origin[i, 2] + wrap_once(origin[i, 1] + r, Ly)
         ux = force[i, 0] * inv_xi
         uy = force[i, 1] * inv_xi
         for k in range(nloop):

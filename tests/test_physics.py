@@ -134,7 +134,7 @@ def test_vorticity_torque_has_sign_of_vorticity(device):
     for Omega in (0.01, -0.02):
         ws.vx.assign(-Omega * (Y - 20.0))
         ws.vy.assign(Omega * (X - 20.0))
-        st.launch_per_cell(st.diagnostic_kernels.vorticity_torque, [sim.state.phi, sim.state.origin, ws.vx, ws.vy], [ws.omega])
+        st.launch_per_cell(st.diagnostic_kernels.vorticity_torque, [sim.state.phi, sim.state.origin, st.Ly, ws.vx, ws.vy], [ws.omega])
         omega = ws.omega.numpy()[0]
         assert np.sign(omega) == np.sign(Omega)
         np.testing.assert_allclose(omega, 2 * Omega * sim.cell_fields()[0].sum(), rtol=1e-10)

@@ -10,7 +10,7 @@ from reference import Reference
 
 def _run_both(phi, theta, params, device, dtype, steps):
     sim = warpcell.Simulation.from_fields(phi, theta, params, device=device, dtype=dtype)
-    ref = Reference(phi, theta, sim.state.origin.numpy(), sim.state.patch, params, nine_point=params.get("stencil") == "9pt")
+    ref = Reference(phi, theta, sim.state.origin.numpy()[:, :2], sim.state.patch, params, nine_point=params.get("stencil") == "9pt")
     origin0 = ref.origin.copy()
     for _ in range(steps):
         ref.step(params["dt"], params.get("integrator", "heun"))
@@ -29,7 +29,7 @@ def test_matches_reference(active_start, device, dtype, tol, integrator):
     params = {**ACTIVE, "integrator": integrator}
     sim, ref, origin0 = _run_both(phi, theta, params, device, dtype, steps=30)
     assert np.any(ref.origin != origin0), "the scene should move some patches across nodes"
-    np.testing.assert_array_equal(sim.state.origin.numpy(), ref.origin)
+    np.testing.assert_array_equal(sim.state.origin.numpy()[:, :2], ref.origin)
     assert _rel(sim.cell_fields(), ref.phi) < tol
     assert _rel(sim.theta, ref.theta) < tol
     _, _, extras = ref.rates(ref.phi, ref.theta)

@@ -52,22 +52,61 @@ class Simulation:
     def __init__(self, model: ModelParameters, numerics: Numerics, state: State, device, scalar):
         self.model, self.numerics, self.state = model, numerics, state
         self.device, self.scalar = device, scalar
-        self.stepper = Stepper(model, numerics, state.n_cells, state.patch, state.Lx, state.Ly, scalar, device)
+        self.stepper = Stepper(model, numerics, state.n_cells, state.patch, state.Lx, state.Ly, scalar, device,
+                               replicas=state.replicas)
         self.callbacks: list[tuple[int, Callable[["Simulation"], Any]]] = []
+        self.replica_sizes = [state.n_cells]  # cells per replica (see ``batch``)
         self._diag_cache: tuple[int, dict] | None = None
 
     # -- construction --------------------------------------------------------------------------
     @classmethod
-    def from_patches(cls, phi, origin, theta, model, numerics, Lx, Ly, *, device=None, step=0, time=0.0):
-        """Start from per-cell patches (N, P, P) with origins (N, 2) = (x0, y0): the internal layout."""
+    def from_patches(cls, phi, origin, theta, model, numerics, Lx, Ly, *, device=None, step=0, time=0.0, replicas=1):
+        """Start from per-cell patches (N, P, P) with origins (N, 2) = (x0, y0), or placements (N, 3) =
+        (x0, y0, row0) of ``replicas`` stacked lattices: the internal layout."""
         device = resolve_device(device) if not hasattr(device, "is_cpu") else device
         scalar, np_dtype = resolve_dtype(numerics.precision)
         phi = np.asarray(phi)
         N, P = phi.shape[0], phi.shape[1]
         _check_lattice(N, P, Lx, Ly)
         state = State.from_numpy(phi.astype(np_dtype), np.asarray(theta, dtype=np_dtype), origin, Lx, Ly,
-                                 scalar=scalar, device=device, step=step, time=time)
+                                 scalar=scalar, device=device, step=step, time=time, replicas=replicas)
         return cls(model, numerics, state, device, scalar)
+
+    @classmethod
+    def batch(cls, sims: list["Simulation"]) -> "Simulation":
+        """Independent replicas (same lattice, patch, parameters, device and clock; own cells and seeds)
+        stepped together in the same kernel launches: their lattices are stacked along y."""
+        first = sims[0]
+        for s in sims[1:]:
+            same = (s.model == first.model and s.numerics == first.numerics and s.state.patch == first.state.patch
+                    and (s.state.Lx, s.state.Ly) == (first.state.Lx, first.state.Ly) and s.state.step == first.state.step
+                    and s.device == first.device)
+            if not same or s.state.replicas != 1:
+                raise ParameterError("replicas in a batch must share lattice, patch, parameters, device and step, and be unbatched")
+        placements = []
+        for b, s in enumerate(sims):
+            o = s.state.origin.numpy().copy()
+            o[:, 2] = b * first.state.Ly
+            placements.append(o)
+        sim = cls.from_patches(np.concatenate([s.state.phi.numpy() for s in sims]), np.concatenate(placements),
+                               np.concatenate([s.state.theta.numpy() for s in sims]), first.model, first.numerics,
+                               first.state.Lx, first.state.Ly, device=first.device, step=first.state.step,
+                               time=first.state.time, replicas=len(sims))
+        sim.replica_sizes = [s.n_cells for s in sims]
+        return sim
+
+    def unbatch(self) -> list["Simulation"]:
+        """One Simulation per replica, continuing from the current state (copies, on the same device)."""
+        phi, origin, theta = self.state.phi.numpy(), self.state.origin.numpy(), self.state.theta.numpy()
+        out, start = [], 0
+        for n in self.replica_sizes:
+            o = origin[start:start + n].copy()
+            o[:, 2] = 0
+            out.append(Simulation.from_patches(phi[start:start + n], o, theta[start:start + n], self.model, self.numerics,
+                                               self.state.Lx, self.state.Ly, device=self.device, step=self.state.step,
+                                               time=self.state.time))
+            start += n
+        return out
 
     @classmethod
     def from_fields(cls, phi, theta, params: Mapping[str, Any], *, device=None, dtype=None) -> "Simulation":
@@ -134,7 +173,8 @@ class Simulation:
         if steps <= 0:
             return
         passive = Stepper(self.model.passive(), self.numerics, self.state.n_cells, self.state.patch,
-                          self.state.Lx, self.state.Ly, self.scalar, self.device, workspace=self.stepper.ws)
+                          self.state.Lx, self.state.Ly, self.scalar, self.device, workspace=self.stepper.ws,
+                          replicas=self.state.replicas)
         self._advance(passive, steps, passive.model)
         self.state.step, self.state.time = 0, 0.0
         self._diag_cache = None
@@ -208,7 +248,8 @@ class Simulation:
         return self.state.cell_fields()
 
     def tissue_fields(self) -> dict[str, np.ndarray]:
-        """Tissue fields (Ly, Lx) at the current state: sum(phi), Q, v, pressure and the stress sigma."""
+        """Tissue fields (Ly, Lx) at the current state: sum(phi), Q, v, pressure and the stress sigma
+        (a batch of B replicas has B Ly rows: replica b is rows b Ly ... (b+1) Ly - 1)."""
         return dict(self._diagnostics()["fields"])
 
     def cell_series(self) -> dict[str, np.ndarray]:

@@ -10,8 +10,9 @@ import warp as wp
 
 @dataclass
 class State:
-    """Per-cell patches phi (N, P, P) with their lattice origins (N, 2) = (x0, y0), the angles theta (N,),
-    and the clock.  ``phi[i, r, c]`` lives on lattice node ``((x0 + c) % Lx, (y0 + r) % Ly)``."""
+    """Per-cell patches phi (N, P, P) with their placements (N, 3) = (x0, y0, row0), the angles theta (N,),
+    and the clock.  ``phi[i, r, c]`` lives on node ``((x0 + c) % Lx, (y0 + r) % Ly)`` of its replica's
+    Lx x Ly lattice; independent replicas are stacked along y, replica b starting at row0 = b Ly."""
 
     phi: wp.array
     theta: wp.array
@@ -20,6 +21,7 @@ class State:
     Ly: int
     step: int = 0
     time: float = 0.0
+    replicas: int = 1
 
     @property
     def n_cells(self) -> int:
@@ -30,7 +32,10 @@ class State:
         return self.phi.shape[1]
 
     @classmethod
-    def from_numpy(cls, phi, theta, origin, Lx, Ly, *, scalar, device, step=0, time=0.0) -> "State":
+    def from_numpy(cls, phi, theta, origin, Lx, Ly, *, scalar, device, step=0, time=0.0, replicas=1) -> "State":
+        origin = np.asarray(origin, dtype=np.int32)
+        if origin.shape[1] == 2:  # one replica: row offset 0
+            origin = np.concatenate([origin, np.zeros((len(origin), 1), np.int32)], axis=1)
         return cls(
             phi=wp.array(np.ascontiguousarray(phi), dtype=scalar, device=device),
             theta=wp.array(np.ascontiguousarray(theta), dtype=scalar, device=device),
@@ -39,15 +44,15 @@ class State:
             Ly=int(Ly),
             step=int(step),
             time=float(time),
+            replicas=int(replicas),
         )
 
-
     def cell_fields(self) -> np.ndarray:
-        """Every phi_i on the full lattice, shape (N, Ly, Lx)."""
+        """Every phi_i on its replica's full lattice, shape (N, Ly, Lx)."""
         phi, origin = self.phi.numpy(), self.origin.numpy()
         P = self.patch
         out = np.zeros((self.n_cells, self.Ly, self.Lx), dtype=phi.dtype)
-        for i, (x0, y0) in enumerate(origin):
+        for i, (x0, y0) in enumerate(origin[:, :2]):
             rows = (y0 + np.arange(P)) % self.Ly
             cols = (x0 + np.arange(P)) % self.Lx
             out[i][np.ix_(rows, cols)] = phi[i]

@@ -61,9 +61,10 @@ class Stepper:
     """Advances a ``State`` by whole time steps with Heun (default) or explicit Euler."""
 
     def __init__(self, model: ModelParameters, numerics: Numerics, N: int, P: int, Lx: int, Ly: int, scalar, device,
-                 workspace: Workspace | None = None):
+                 workspace: Workspace | None = None, replicas: int = 1):
         self.model, self.numerics = model, numerics
         self.N, self.P, self.Lx, self.Ly = N, P, Lx, Ly
+        self.rows = replicas * Ly  # replicas of one lattice are stacked along y; cells carry their row offset
         self.scalar, self.device = scalar, device
         nine = numerics.stencil == "9pt"
         self.kernels = _Kernels(scalar, model.terms(), nine)
@@ -71,7 +72,7 @@ class Stepper:
         self.euler_update, self.heun_update = rates.build_updates(scalar)
         self.centre_sums, self.recentre, self.shift_patches = patches.build(scalar)
         self.cell_health = checks.build(scalar)
-        self.ws = workspace or Workspace(N, P, Lx, Ly, scalar, device)  # shareable: steppers of one state never overlap
+        self.ws = workspace or Workspace(N, P, Lx, self.rows, scalar, device)  # shareable: steppers of one state never overlap
         # Serial CPU threads pay a per-thread cost: there each thread walks a whole patch row.
         self.use_row_loop(device.is_cpu)
         # Per-cell integrals: one block per cell reduced with tile_sum (a single thread per cell on CPU).
@@ -95,23 +96,23 @@ class Stepper:
         k = kernels or self.kernels
         t, ws, m, dev, s = k.terms, self.ws, self.model, self.device, self.scalar
         dim, nloop = self.node_dim, self.nloop
-        wp.launch(k.clear_tissue, (self.Ly, self.Lx), [], [ws.sum_phi2, ws.sum_phi, ws.Qxx, ws.Qxy, ws.pressure, ws.vx, ws.vy], device=dev)
-        self.launch_per_cell(k.tissue_sums, [phi, theta, origin], [ws.sum_phi2, ws.sum_phi, ws.Qxx, ws.Qxy, ws.area])
+        wp.launch(k.clear_tissue, (self.rows, self.Lx), [], [ws.sum_phi2, ws.sum_phi, ws.Qxx, ws.Qxy, ws.pressure, ws.vx, ws.vy], device=dev)
+        self.launch_per_cell(k.tissue_sums, [phi, theta, origin, self.Ly], [ws.sum_phi2, ws.sum_phi, ws.Qxx, ws.Qxy, ws.area])
         wp.launch(
             k.free_energy,
             dim,
-            [phi, origin, ws.area, ws.sum_phi2, nloop, s(8 * m.gamma / m.lambda_), s(2 * m.gamma * m.lambda_),
+            [phi, origin, self.Ly, ws.area, ws.sum_phi2, nloop, s(8 * m.gamma / m.lambda_), s(2 * m.gamma * m.lambda_),
              s(4 * m.mu / m.A0), s(1 / m.A0), s(2 * m.kappa / m.lambda_)],
             [ws.dF, ws.pressure],
             device=dev,
         )
         if t.force or t.torque:
             # Per-cell integrals are stored, not accumulated: no zeroing needed.
-            self.launch_per_cell(k.force_and_torque, [phi, theta, origin, ws.pressure, ws.Qxx, ws.Qxy, s(m.zeta), s(1 / m.lambda_)],
+            self.launch_per_cell(k.force_and_torque, [phi, theta, origin, self.Ly, ws.pressure, ws.Qxx, ws.Qxy, s(m.zeta), s(1 / m.lambda_)],
                                  [ws.force, ws.torque])
         if t.vorticity_torque:
-            wp.launch(k.tissue_velocity, dim, [phi, origin, ws.force, s(1 / m.xi), nloop], [ws.vx, ws.vy], device=dev)
-            self.launch_per_cell(k.vorticity_torque, [phi, origin, ws.vx, ws.vy], [ws.omega])
+            wp.launch(k.tissue_velocity, dim, [phi, origin, self.Ly, ws.force, s(1 / m.xi), nloop], [ws.vx, ws.vy], device=dev)
+            self.launch_per_cell(k.vorticity_torque, [phi, origin, self.Ly, ws.vx, ws.vy], [ws.omega])
         wp.launch(k.phase_rate, dim, [phi, ws.dF, ws.force, s(1 / m.xi), nloop], [k_phi], device=dev)
         wp.launch(k.angle_rate, self.N, [ws.torque, ws.omega, s(m.K), s(m.J)], [k_theta], device=dev)
 
@@ -168,7 +169,7 @@ class Stepper:
         self.evaluate(state.phi, state.theta, state.origin, ws.k1_phi, ws.k1_theta, kernels=self.diagnostic_kernels)
         wp.launch(
             self.diagnostic_kernels.tissue_stress,
-            (self.Ly, self.Lx),
+            (self.rows, self.Lx),
             [ws.pressure, ws.Qxx, ws.Qxy, self.scalar(self.model.zeta)],
             [ws.sxx, ws.sxy, ws.syy],
             device=self.device,
