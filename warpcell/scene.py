@@ -11,8 +11,14 @@ Public API::
     default_scene() -> dict
     apply_overrides(scene, ["model.zeta=0.02", ...]) -> dict   # the CLI's --set
     scene_to_toml(scene) -> str              # round-trips through load/validate
+    SWEEP_SECTION                            # "sweep": the optional [sweep] section (warpcell.sweep)
     list_presets() -> list[str]
     load_preset(name) -> dict
+
+An optional ``[sweep]`` section (``replicas = R`` and parameter axes ``"model.zeta" = [...]`` or
+``{start, stop, num, log}``) is validated here into a normalised form, ``{"replicas": R,
+"section.key": [values, ...], ...}``, stored as ``scene["sweep"]``; a scene without it has no
+``"sweep"`` key. ``warpcell.sweep.expand_sweep`` turns it into runs (see ``docs/SWEEPS.md``).
 
 Every problem raises :class:`warpcell.errors.SceneError` with a one-line message that names
 the key as ``section.key``, the offending value and what is allowed.
@@ -240,6 +246,7 @@ def validate_scene(raw: dict, source: str = "scene", *, _allow_preset: bool = Tr
             raise SceneError(f"{source}: preset = {_show(name)} is {_typename(name)}; expected a preset name, one of {list_presets()}")
         base = _load_preset_raw(name, source)
         raw = _merge(base, raw)
+    sweep = raw.pop(SWEEP_SECTION, None) if SWEEP_SECTION in raw else _NO_SWEEP
     out = default_scene()
     for sec, body in raw.items():
         if sec not in SCHEMA:
@@ -268,6 +275,122 @@ def validate_scene(raw: dict, source: str = "scene", *, _allow_preset: bool = Tr
                 raise SceneError(f"{source}: unknown key '{sec}.{key}'{hint}")
             out[sec][key] = _check_value(sec, key, value, spec, source)
     _cross_checks(out, source)
+    if sweep is not _NO_SWEEP:
+        out[SWEEP_SECTION] = _validate_sweep(sweep, source)
+    return out
+
+
+# --------------------------------------------------------------------------- [sweep]
+
+SWEEP_SECTION = "sweep"
+_NO_SWEEP = object()
+_RANGE_KEYS = ("start", "stop", "num", "log")
+_SWEEP_OWN_KEYS = ("replicas",)
+
+
+def _sweep_axis_spec(name: str, src: str) -> tuple[str, str, Key]:
+    """``section.key`` of a sweep axis -> (section, key, spec); unknown names fail with a suggestion."""
+    all_keys = _all_keys()
+    if name.count(".") != 1:
+        owner = _where_else(name)
+        if owner is not None and "." not in owner:
+            hint = f"; did you mean '{owner}.{name}'?"
+        elif owner is not None:
+            hint = f"; did you mean '{owner}'?"
+        else:
+            hint = _suggest(name, list(_SWEEP_OWN_KEYS) + all_keys)
+        hint = hint or "; sweep axes are 'section.key' names such as 'model.zeta'"
+        raise SceneError(f"{src}: unknown sweep key '{name}'{hint}")
+    sec, key = name.split(".")
+    if sec not in SCHEMA:
+        raise SceneError(f"{src}: unknown sweep key '{name}'{_suggest(name, all_keys) or _suggest(sec, SCHEMA)}; "
+                         f"sections are {', '.join(SCHEMA)}")
+    spec = SCHEMA[sec].get(key)
+    if spec is None:
+        hint = _suggest(name, all_keys) or _suggest(key, SCHEMA[sec])
+        if not hint:
+            owner = _where_else(key, exclude=sec)
+            hint = f"; did you mean '{owner}.{key}'?" if owner and "." not in owner else f"; keys of [{sec}] are {', '.join(SCHEMA[sec])}"
+        raise SceneError(f"{src}: unknown sweep key '{name}'{hint}")
+    return sec, key, spec
+
+
+def _sweep_range(name: str, table: dict, spec: Key, src: str) -> list:
+    """Values of a range table ``{start, stop, num[, log]}`` (both ends included)."""
+    where = f"{src}: sweep '{name}'"
+    if spec.type not in ("int", "float"):
+        raise SceneError(f"{where} is a range table but {name} is a {spec.type} key; give a list of values")
+    for k in table:
+        if k not in _RANGE_KEYS:
+            raise SceneError(f"{where}: unknown range key '{k}'{_suggest(k, _RANGE_KEYS)}; a range is {{start, stop, num, log}}")
+    for k in ("start", "stop", "num"):
+        if k not in table:
+            raise SceneError(f"{where}: the range has no '{k}'; a range is {{start = a, stop = b, num = n}} (log = true optional)")
+    start, stop, num, log = table["start"], table["stop"], table["num"], table.get("log", False)
+    for k, v in (("start", start), ("stop", stop)):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise SceneError(f"{where}.{k} = {_show(v)} is {_typename(v)}; expected a finite number")
+    if isinstance(num, bool) or not isinstance(num, int) or num < 1:
+        raise SceneError(f"{where}.num = {_show(num)} must be an integer >= 1")
+    if not isinstance(log, bool):
+        raise SceneError(f"{where}.log = {_show(log)} is {_typename(log)}; expected true or false")
+    if log and not (start > 0 and stop > 0):
+        raise SceneError(f"{where}: a log range needs start > 0 and stop > 0 (got start = {start!r}, stop = {stop!r})")
+    if num == 1:
+        values = [float(start)]
+    elif log:
+        a, b = math.log(start), math.log(stop)
+        values = [math.exp(a + (b - a) * i / (num - 1)) for i in range(num)]
+    else:
+        values = [start + (stop - start) * i / (num - 1) for i in range(num)]
+    # 12 significant digits: 0.1, not 0.10000000000000002 (stable run ids); the ends exactly as written
+    values = [float(start)] + [float(f"{v:.12g}") for v in values[1:-1]] + ([float(stop)] if num > 1 else [])
+    if spec.type == "int":
+        ints = [round(v) for v in values]
+        if any(abs(v - i) > 1e-9 * max(1.0, abs(v)) for v, i in zip(values, ints)):
+            raise SceneError(f"{where}: {name} is an integer key but the range gives non-integer values "
+                             f"{_show([float(v) for v in values])}; choose start, stop and num so the steps are whole, or give a list")
+        return ints
+    return values
+
+
+def _validate_sweep(body: Any, source: str) -> dict:
+    """The ``[sweep]`` section -> ``{"replicas": int, "section.key": [values], ...}`` (axes in file order)."""
+    src = source
+    if not isinstance(body, dict):
+        raise SceneError(f"{src}: 'sweep' = {_show(body)} must be a section ([sweep]), not {_typename(body)}")
+    # `model.zeta = [...]` (unquoted) parses as {"model": {"zeta": [...]}}: flatten it.
+    flat: dict[str, Any] = {}
+    for k, v in body.items():
+        if k in SCHEMA and isinstance(v, dict) and not (set(v) & {"start", "stop", "num"}):
+            for k2, v2 in v.items():
+                flat[f"{k}.{k2}"] = v2
+        else:
+            flat[k] = v
+    out: dict[str, Any] = {"replicas": 1}
+    for name, value in flat.items():
+        if name == "replicas":
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise SceneError(f"{src}: sweep.replicas = {_show(value)} must be an integer >= 1")
+            out["replicas"] = value
+            continue
+        sec, key, spec = _sweep_axis_spec(name, src)
+        if isinstance(value, dict):
+            values = _sweep_range(name, value, spec, src)
+        elif isinstance(value, list):
+            if not value:
+                raise SceneError(f"{src}: sweep '{name}' = [] is empty; give at least one value")
+            values = value
+        else:
+            raise SceneError(f"{src}: sweep '{name}' = {_show(value)} is {_typename(value)}; expected a list of values "
+                             f"or a range table {{start = a, stop = b, num = n}}")
+        checked = [_check_value(sec, key, v, spec, f"{src} [sweep]") for v in values]
+        seen = set()
+        for v in checked:
+            if v in seen:
+                raise SceneError(f"{src}: sweep '{name}' lists {_show(v)} twice; each value of an axis must be distinct")
+            seen.add(v)
+        out[name] = checked
     return out
 
 
@@ -343,6 +466,19 @@ def apply_overrides(scene: dict, overrides: list[str] | tuple[str, ...]) -> dict
             raise SceneError(f"{src}: expected section.key=value, e.g. model.zeta=0.02")
         name, text = item.split("=", 1)
         name, text = name.strip(), text.strip()
+        if name.split(".", 1)[0] == SWEEP_SECTION:
+            # --set sweep.replicas=3, --set 'sweep.model.zeta=[0.01, 0.02]', --set 'sweep.model.zeta={start=0, stop=1, num=3}'
+            sub = name.split(".", 1)[1] if "." in name else ""
+            if not sub or not text:
+                raise SceneError(f"{src}: expected sweep.replicas=N or sweep.section.key=[values], e.g. sweep.model.zeta=[0.01, 0.02]")
+            try:
+                value = tomllib.loads(f"v = {text}")["v"]
+            except tomllib.TOMLDecodeError:
+                raise SceneError(f"{src}: value {text!r} for sweep.{sub} is not a TOML literal; expected a list or a range table") from None
+            sweep = dict(raw.get(SWEEP_SECTION) or {})
+            sweep[sub] = value
+            raw[SWEEP_SECTION] = sweep
+            continue
         if name.count(".") != 1:
             owner = _where_else(name)
             hint = f"; did you mean '{owner}.{name}'?" if owner and "." not in owner else _suggest(name, _all_keys())
@@ -389,6 +525,14 @@ def scene_to_toml(scene: dict) -> str:
         lines.append(f"[{sec}]")
         for k in keys:
             lines.append(f"{k} = {_toml_value(scene[sec][k])}")
+    sweep = scene.get(SWEEP_SECTION)
+    if sweep is not None:
+        lines += ["", f"[{SWEEP_SECTION}]"]
+        for name, value in sweep.items():
+            if name == "replicas":
+                lines.append(f"replicas = {value}")
+            else:
+                lines.append(f"{json.dumps(name)} = [{', '.join(_toml_value(v) for v in value)}]")
     return "\n".join(lines) + "\n"
 
 
