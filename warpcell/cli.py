@@ -1,4 +1,4 @@
-"""The ``warpcell`` command: run, resume, info, scenes, analyze, plot.
+"""The ``warpcell`` command: run, resume, sweep, info, scenes, analyze, plot.
 
 Exit codes: 0 done; 2 bad input (scene, parameter, store) with a one-line message; 3 blow-up
 (stability error; the last good frame and checkpoint are kept); 130 interrupted (checkpoint written).
@@ -26,6 +26,10 @@ def cmd_run(args) -> int:
     from warpcell.scene import apply_overrides
 
     scene = apply_overrides(_scene_from_arg(args.scene), args.set or [])
+    if "sweep" in scene:
+        from warpcell.errors import SceneError
+
+        raise SceneError(f"{args.scene}: has a [sweep] section; run it with 'warpcell sweep {args.scene}'")
     store = args.out or os.path.splitext(os.path.basename(args.scene.rstrip("/")))[0] + ".zarr"
     sim = driver.start(scene, store, device=args.device, overwrite=args.overwrite, progress=not args.quiet)
     print(f"warpcell: {sim.n_cells} cells on {sim.state.Lx}x{sim.state.Ly}, patch {sim.state.patch}, "
@@ -39,6 +43,38 @@ def cmd_resume(args) -> int:
     sim, scene = driver.resume(args.store, device=args.device, fallback=args.fallback, progress=not args.quiet)
     print(f"warpcell: resuming {args.store} at step {sim.step_count} (t = {sim.time:g}) on {sim.device}", flush=True)
     return _finish(driver.run_to_end(sim, scene), sim, args.store)
+
+
+def cmd_sweep(args) -> int:
+    from warpcell.scene import apply_overrides
+    from warpcell.sweep import run_sweep
+
+    if args.workers is not None and args.scheduler is not None:
+        from warpcell.errors import WarpcellError
+
+        raise WarpcellError("--workers starts a local cluster and --scheduler connects to one: give one of them")
+    if args.workers is not None and args.workers < 1:
+        from warpcell.errors import WarpcellError
+
+        raise WarpcellError(f"--workers {args.workers}: expected an integer >= 1")
+    scene = apply_overrides(_scene_from_arg(args.scene), args.set or [])
+    out = args.out or os.path.splitext(os.path.basename(args.scene.rstrip("/")))[0] + ".sweep"
+    log = (lambda s: None) if args.quiet else (lambda s: print(s, flush=True))
+    try:
+        m = run_sweep(scene, out, device=args.device, workers=args.workers, scheduler=args.scheduler,
+                      max_batch=args.batch, log=log, source=os.path.basename(args.scene))
+    except KeyboardInterrupt:
+        m = {"interrupted": True, "runs": []}
+    counts = {}
+    for r in m["runs"]:
+        counts[r["status"]] = counts.get(r["status"], 0) + 1
+    if m["interrupted"]:
+        print(f"warpcell: sweep interrupted; run the same command again to continue ({out}/sweep.json)", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    print(f"warpcell: sweep {out}: " + ", ".join(f"{n} {k}" for k, n in sorted(counts.items())))
+    if counts.get("blowup"):
+        return EXIT_BLOWUP
+    return EXIT_INPUT if any(k not in ("done", "blowup") for k in counts) else 0
 
 
 def _finish(done: bool, sim, store: str) -> int:
@@ -127,6 +163,19 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("--fallback", action="store_true", help="if the latest checkpoint is broken, use the newest good one")
     s.add_argument("--quiet", action="store_true")
     s.set_defaults(func=cmd_resume)
+    w = sub.add_parser("sweep", help="run every run of a scene's [sweep] into DIR/<run id>.zarr (resumable)")
+    w.add_argument("scene")
+    w.add_argument("--out", default=None, help="directory for the stores and sweep.json (default: SCENE.sweep)")
+    w.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE",
+                   help="override a scene value (repeatable), also sweep.replicas=N or sweep.model.zeta=[...]")
+    w.add_argument("--device", default=None,
+                   help="auto, cpu, cuda or cuda:N; with Dask, cuda/auto put worker i on GPU i mod #GPUs")
+    w.add_argument("--workers", type=int, default=None, help="run on a new local Dask cluster of N worker processes")
+    w.add_argument("--scheduler", default=None, metavar="ADDRESS", help="run on an existing Dask cluster (tcp://host:8786)")
+    w.add_argument("--batch", type=int, default=1, metavar="N",
+                   help="at most N runs per task (packed to fit the device memory; default 1)")
+    w.add_argument("--quiet", action="store_true", help="no per-run lines")
+    w.set_defaults(func=cmd_sweep)
     i = sub.add_parser("info", help="describe a trajectory store")
     i.add_argument("store")
     i.set_defaults(func=cmd_info)
