@@ -233,24 +233,32 @@ def device_for_worker(requested: str | None, index: int | None, n_gpus: int) -> 
     return requested
 
 
-def _task_device(requested: str | None) -> str | None:
-    """Resolve ``requested`` where the task runs: on a Dask worker, pin by the worker's index.
-    ``WARPCELL_DEVICE`` in the worker's environment overrides everything."""
-    env = os.environ.get("WARPCELL_DEVICE")
-    if env:
-        return env
-    if requested not in ("cuda", "auto"):
-        return requested
+def _dask_worker():
     try:
         from distributed import get_worker
 
-        index = worker_index(get_worker().name)
+        return get_worker()
     except (ImportError, ValueError):
-        return requested  # not on a Dask worker
+        return None  # not on a Dask worker
+
+
+def _task_device(requested: str | None) -> str | None:
+    """Resolve ``requested`` where the task runs: on a Dask worker, pin by the worker's index.
+    ``WARPCELL_DEVICE`` in the worker's environment overrides everything."""
+    worker = _dask_worker()
+    if worker is not None:
+        import warp as wp
+
+        wp.config.log_level = 30  # warnings only, as the CLI: no banner per worker
+    env = os.environ.get("WARPCELL_DEVICE")
+    if env:
+        return env
+    if worker is None or requested not in ("cuda", "auto"):
+        return requested
     import warp as wp
 
     wp.init()
-    return device_for_worker(requested, index, wp.get_cuda_device_count())
+    return device_for_worker(requested, worker_index(worker.name), wp.get_cuda_device_count())
 
 
 # --------------------------------------------------------------------------- one run
@@ -372,7 +380,9 @@ def run_batch(tasks: list[tuple[str, dict, str]], device: str | None = None) -> 
     of one batch. This engine steps them one after the other; a batched engine replaces this
     function (same signature and results) to step them together. An interrupted run stops the
     batch; the rest are reported ``pending``."""
-    dev = _task_device(device)
+    if not tasks:
+        return []
+    dev = _task_device(device if device is not None else tasks[0][1]["run"]["device"])
     out = []
     for i, (rid, scene, store) in enumerate(tasks):
         r = run_one(rid, scene, store, dev)
