@@ -69,6 +69,24 @@ def bench(n_cells: int, device: str, steps: int, precision: str, integrator: str
                 achieved_GBps=nbytes * sps / 1e9, time_units_per_s=sps * sim.numerics.dt)
 
 
+def bench_replicas(n_replicas: int, device: str, steps: int, precision: str, integrator: str):
+    """Replica-steps/s of the 896-cell paper scene: n_replicas batched in the same launches vs one alone."""
+    params = {**PAPER, "precision": precision, "integrator": integrator}
+    rates = {}
+    for label, count in (("alone", 1), ("batched", n_replicas)):
+        sims = [warpcell.Simulation.seeded(896, 400, 400, params, seed=1 + r, device=device) for r in range(count)]
+        sim = sims[0] if count == 1 else warpcell.Simulation.batch(sims)
+        sim.relax(1.0)
+        sim.step(sim.numerics.check_every)
+        wp.synchronize_device(sim.device)
+        t = time.perf_counter()
+        sim.step(steps)
+        wp.synchronize_device(sim.device)
+        rates[label] = count * steps / (time.perf_counter() - t)
+    return dict(replicas=n_replicas, alone_replica_steps_per_s=rates["alone"],
+                batched_replica_steps_per_s=rates["batched"], speedup=rates["batched"] / rates["alone"])
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--device", default="auto")
@@ -77,6 +95,8 @@ def main(argv=None):
     ap.add_argument("--precision", default="float32")
     ap.add_argument("--integrator", default="heun")
     ap.add_argument("--csv", default=None)
+    ap.add_argument("--replicas", type=int, default=0,
+                    help="also compare this many batched paper-scene replicas with one run alone")
     ap.add_argument("--row-loop", choices=["auto", "on", "off", "both"], default="auto",
                     help="one thread per patch row or per node (auto: rows on CPU, nodes on CUDA)")
     args = ap.parse_args(argv)
@@ -93,6 +113,10 @@ def main(argv=None):
             print(f"N={r['cells']:>8} L={r['L']:>6} P={r['P']} rows={int(r['row_loop'])} steps/s={r['steps_per_s']:10.1f} "
                   f"node-evals/s={r['node_evals_per_s']:.3e} GB/s={r['achieved_GBps']:8.1f} "
                   f"({100 * r['roofline_fraction']:.1f}% of copy) time-units/s={r['time_units_per_s']:.1f}", flush=True)
+    if args.replicas:
+        r = bench_replicas(args.replicas, args.device, args.steps, args.precision, args.integrator)
+        print(f"replicas={r['replicas']} alone {r['alone_replica_steps_per_s']:.1f} replica-steps/s, batched "
+              f"{r['batched_replica_steps_per_s']:.1f} replica-steps/s: {r['speedup']:.2f}x", flush=True)
     if args.csv:
         with open(args.csv, "w", newline="") as f:
             w = csv.DictWriter(f, fieldnames=list(rows[0]))

@@ -1,0 +1,47 @@
+"""Batched replicas: stepped together in the same launches, each equals the same replica run alone."""
+
+import numpy as np
+import pytest
+
+import warpcell
+from conftest import ACTIVE
+from warpcell.errors import ParameterError
+
+PARAMS = {**ACTIVE, "R": 5.0, "zeta": 0.03}
+
+
+def _seeded(seed, device, n=5):
+    return warpcell.Simulation.seeded(n, 40, 36, PARAMS, seed=seed, random_angles=True, device=device, dtype="float64")
+
+
+def test_replica_in_batch_equals_replica_alone(device):
+    seeds, sizes = (1, 2, 3), (5, 6, 4)
+    batch = warpcell.Simulation.batch([_seeded(s, device, n) for s, n in zip(seeds, sizes)])
+    batch.relax(2.0)
+    batch.step(30)
+    fields = batch.tissue_fields()["phi_sum"].reshape(3, 36, 40)
+    cells = batch.cell_series()
+    start = 0
+    for b, (seed, n) in enumerate(zip(seeds, sizes)):
+        alone = _seeded(seed, device, n)
+        alone.relax(2.0)
+        alone.step(30)
+        part = slice(start, start + n)
+        if device == "cpu":  # same sums in the same order: bit for bit
+            np.testing.assert_array_equal(batch.cell_fields()[part], alone.cell_fields())
+            np.testing.assert_array_equal(batch.theta[part], alone.theta)
+            np.testing.assert_array_equal(fields[b], alone.tissue_fields()["phi_sum"])
+            np.testing.assert_array_equal(cells["vx"][part], alone.cell_series()["vx"])
+        else:
+            np.testing.assert_allclose(batch.cell_fields()[part], alone.cell_fields(), atol=1e-10)
+            np.testing.assert_allclose(batch.theta[part], alone.theta, atol=1e-10)
+        start += n
+    for b, replica in enumerate(batch.unbatch()):
+        assert replica.n_cells == sizes[b] and replica.step_count == batch.step_count
+
+
+def test_batch_rejects_mismatched_replicas(device):
+    a = _seeded(1, device)
+    b = warpcell.Simulation.seeded(5, 40, 36, {**PARAMS, "zeta": 0.01}, seed=2, device=device, dtype="float64")
+    with pytest.raises(ParameterError, match="share"):
+        warpcell.Simulation.batch([a, b])
