@@ -45,3 +45,23 @@ def test_batch_rejects_mismatched_replicas(device):
     b = warpcell.Simulation.seeded(5, 40, 36, {**PARAMS, "zeta": 0.01}, seed=2, device=device, dtype="float64")
     with pytest.raises(ParameterError, match="share"):
         warpcell.Simulation.batch([a, b])
+
+
+def test_batched_runs_write_the_same_stores_as_runs_alone(tmp_path):
+    """start_batch + run_to_end: each replica's store equals the same scene run alone (CPU: bit for bit),
+    and a replica's store resumes alone."""
+    from test_driver import assert_same_run, small_scene
+    from warpcell import driver
+    from warpcell.ensemble import start_batch
+
+    scenes = [small_scene(seed=s) for s in (1, 2, 3)]
+    stores = [str(tmp_path / f"b{s}.zarr") for s in (1, 2, 3)]
+    batch = start_batch(scenes, stores)
+    assert driver.run_to_end(batch, scenes[0])
+    for scene, store in zip(scenes, stores):
+        alone = str(tmp_path / f"alone{scene['run']['seed']}.zarr")
+        sim = driver.start(scene, alone)
+        assert driver.run_to_end(sim, scene)
+        assert_same_run(alone, store)
+    sim, _ = driver.resume(stores[0])  # a finished replica store is an ordinary run store
+    assert sim.step_count == 200

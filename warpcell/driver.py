@@ -105,6 +105,12 @@ def run_to_end(sim: Simulation, scene: dict) -> bool:
         for s, h in old.items():
             signal.signal(s, h)
     if not done:
-        checkpointer = next(cb for _, cb in sim.callbacks if isinstance(cb, Checkpointer))
-        checkpointer(sim)
+        write_checkpoints(sim)
     return done
+
+
+def write_checkpoints(sim: Simulation) -> None:
+    """Checkpoint now, through every checkpointing callback of ``sim`` (one per store)."""
+    for _, callback in sim.callbacks:
+        if getattr(callback, "checkpoints", False):
+            callback(sim)

@@ -25,6 +25,8 @@ class TrajectoryOutput:
 class Checkpointer:
     """Writes a crash-safe checkpoint (``warpcell.checkpoint``) of the state and the scene."""
 
+    checkpoints = True  # ``driver.write_checkpoints`` calls every callback that says so
+
     def __init__(self, directory: str, scene: dict):
         self.directory, self.scene = directory, scene
 

@@ -18,10 +18,10 @@ final checkpoint itself when ``t_run`` is not a multiple of ``checkpoint_every``
 same sweep again skips complete runs, resumes partial ones and starts the rest
 (``docs/SWEEPS.md``).
 
-``run_batch`` is the one place that executes runs. Today it steps the runs of a batch one
-after the other; a batched engine (replicas stepped together in the same kernel launches)
-replaces it with a function of the same signature, and :func:`pack_batches` already groups
-runs that such an engine could step together. This module imports Warp only when a run runs.
+``run_batch`` is the one place that executes runs. A batch of new runs is stepped together in
+the same kernel launches (``warpcell.ensemble.start_batch``: replicas of one scene, differing in
+their seed); runs to resume, and batches of one, run one after the other.
+:func:`pack_batches` groups only runs that the batched engine can step together. This module imports Warp only when a run runs.
 """
 
 from __future__ import annotations
@@ -160,14 +160,12 @@ def estimate_run_bytes(scene: dict) -> int:
 
 
 def batch_signature(scene: dict) -> tuple:
-    """What runs must share to be stepped together in one launch by a batched engine: the
-    lattice, cell count, patch, numerics, time intervals, and which terms are compiled in
-    (a coefficient that is zero removes a term from the kernel, ``kernels/terms.py``)."""
-    m = scene["model"]
-    return (scene["lattice"]["Lx"], scene["lattice"]["Ly"], scene["cells"]["N"], _patch_side(scene),
-            tuple(sorted(scene["numerics"].items())), scene["run"]["t_relax"], scene["run"]["t_run"],
-            tuple(sorted(scene["output"].items())),
-            tuple((k, m[k] != 0) for k in ("gamma", "mu", "kappa", "zeta", "K", "J")))
+    """What runs must share to be stepped together by the batched engine (``warpcell.ensemble``):
+    everything but the seed. (Per-replica coefficients would only need the same zero/non-zero
+    pattern, ``kernels/terms.py``; the engine does not take them yet.)"""
+    return tuple(sorted((sec, tuple(sorted(v.items()))) for sec, v in scene.items()
+                        if isinstance(v, dict) and sec not in ("run", "sweep"))) + (
+        tuple(sorted((k, v) for k, v in scene["run"].items() if k not in ("seed", "device"))),)
 
 
 def pack_batches(runs: Iterable[Run], capacity: int, max_runs: int | None = None) -> list[list[Run]]:
@@ -332,12 +330,11 @@ def _run_to_end(sim, scene: dict) -> bool:
 
 def _final_checkpoint(sim, store: str) -> None:
     """Make the latest checkpoint the end state (the definition of complete)."""
-    from warpcell.output import Checkpointer
+    from warpcell.driver import write_checkpoints
 
     if _latest_step(store) == sim.step_count:
         return
-    checkpointer = next(cb for _, cb in sim.callbacks if isinstance(cb, Checkpointer))
-    checkpointer(sim)
+    write_checkpoints(sim)
 
 
 def run_one(run_id: str, scene: dict, store: str, device: str | None = None) -> dict:
@@ -383,6 +380,8 @@ def run_batch(tasks: list[tuple[str, dict, str]], device: str | None = None) -> 
     if not tasks:
         return []
     dev = _task_device(device if device is not None else tasks[0][1]["run"]["device"])
+    if len(tasks) > 1 and all(store_state(store, scene)[0] == "new" for _, scene, store in tasks):
+        return _run_together(tasks, dev)
     out = []
     for i, (rid, scene, store) in enumerate(tasks):
         r = run_one(rid, scene, store, dev)
@@ -392,6 +391,29 @@ def run_batch(tasks: list[tuple[str, dict, str]], device: str | None = None) -> 
                      "device": dev, "message": None} for t in tasks[i + 1:]]
             break
     return out
+
+
+def _run_together(tasks: list[tuple[str, dict, str]], device: str | None) -> list[dict]:
+    """New replicas of one scene in one batch (``warpcell.ensemble``); the same results as alone."""
+    from warpcell.driver import write_checkpoints
+    from warpcell.ensemble import start_batch
+
+    t0 = time.perf_counter()
+    ids, scenes, stores = zip(*tasks)
+    base = {"status": "failed", "action": "started", "step": None, "device": device, "message": None}
+    try:
+        batch = start_batch(list(scenes), list(stores), device=device)
+        base["device"] = str(batch.device)
+        done = _run_to_end(batch, scenes[0])
+        if done and any(_latest_step(s) != batch.step_count for s in stores):
+            write_checkpoints(batch)
+        base.update(status="done" if done else "interrupted", step=batch.step_count)
+    except StabilityError as e:
+        base.update(status="blowup", message=str(e), step=e.step)
+    except WarpcellError as e:
+        base.update(status="failed", message=str(e))
+    seconds = round(time.perf_counter() - t0, 3)
+    return [{"id": rid, **base, "seconds": seconds} for rid in ids]
 
 
 # --------------------------------------------------------------------------- the sweep

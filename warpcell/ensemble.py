@@ -1,0 +1,87 @@
+"""Batched replicas with a store each: the batch steps in the same kernel launches, and every
+replica writes its own frames and checkpoints, identical to the same run alone (bit for bit on
+the CPU, ``tests/test_batch.py``). A replica's store is an ordinary run store: ``warpcell resume``
+continues it alone."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from warpcell.errors import ParameterError
+from warpcell.output import Checkpointer, TrajectoryOutput
+from warpcell.simulation import Simulation
+from warpcell.trajectory import TrajectoryWriter
+
+
+class ReplicaView:
+    """Replica b of a batched simulation, seen as a Simulation by the output callbacks."""
+
+    def __init__(self, batch: Simulation, b: int):
+        self.batch, self.b = batch, b
+        start = sum(batch.replica_sizes[:b])
+        self.cells = slice(start, start + batch.replica_sizes[b])
+        Ly = batch.state.Ly
+        self.rows = slice(b * Ly, (b + 1) * Ly)
+
+    numerics = property(lambda self: self.batch.numerics)
+    time = property(lambda self: self.batch.time)
+    step_count = property(lambda self: self.batch.step_count)
+
+    def tissue_fields(self) -> dict[str, np.ndarray]:
+        return {k: v[self.rows] for k, v in self.batch.tissue_fields().items()}
+
+    def cell_series(self) -> dict[str, np.ndarray]:
+        return {k: v[self.cells] for k, v in self.batch.cell_series().items()}
+
+    def checkpoint_arrays(self) -> dict[str, np.ndarray]:
+        arrays = {k: v[self.cells] for k, v in self.batch.checkpoint_arrays().items()}
+        arrays["origin"] = arrays["origin"].copy()
+        arrays["origin"][:, 2] = 0  # as if alone
+        return arrays
+
+
+class EachReplica:
+    """Applies one per-replica callback to every replica of the batch."""
+
+    def __init__(self, callbacks, views):
+        self.callbacks, self.views = callbacks, views
+        self.checkpoints = all(getattr(c, "checkpoints", False) for c in callbacks)
+
+    def __call__(self, batch) -> None:
+        for callback, view in zip(self.callbacks, self.views):
+            callback(view)
+
+
+def _without_seed(scene: dict) -> dict:
+    return {**scene, "run": {k: v for k, v in scene["run"].items() if k != "seed"}}
+
+
+def start_batch(scenes: list[dict], stores: list[str], *, device: str | None = None) -> Simulation:
+    """New runs that differ only in their seed, relaxed and stepped as one batch; each writes frame 0
+    and checkpoint 0 into its own store, then its frames and checkpoints on the scene's intervals."""
+    from warpcell.driver import params_from_scene, steps_of
+
+    first = scenes[0]
+    if any(_without_seed(s) != _without_seed(first) for s in scenes[1:]):
+        raise ParameterError("a batch holds replicas of one scene: only run.seed may differ")
+    for store in stores:
+        if os.path.exists(store) and (not os.path.isdir(store) or os.listdir(store)):
+            raise ParameterError(f"{store}: exists; a batch starts new runs only")
+    cells, lattice = first["cells"], first["lattice"]
+    sims = [Simulation.seeded(cells["N"], lattice["Lx"], lattice["Ly"], params_from_scene(s), init=cells["init"],
+                              seed=s["run"]["seed"], random_angles=cells["random_angles"],
+                              device=device or first["run"]["device"]) for s in scenes]
+    batch = Simulation.batch(sims)
+    batch.relax(first["run"]["t_relax"])
+    views = [ReplicaView(batch, b) for b in range(len(scenes))]
+    writers = [TrajectoryWriter.create(store, lattice["Lx"], lattice["Ly"], cells["N"], {"scene": s},
+                                       dtype=s["numerics"]["precision"]) for s, store in zip(scenes, stores)]
+    frames = EachReplica([TrajectoryOutput(w) for w in writers], views)
+    checkpoints = EachReplica([Checkpointer(os.path.join(store, "checkpoints"), s) for s, store in zip(scenes, stores)], views)
+    frames(batch)
+    checkpoints(batch)
+    batch.add_callback(frames, steps_of(first, first["output"]["frame_every"], "output.frame_every"))
+    batch.add_callback(checkpoints, steps_of(first, first["output"]["checkpoint_every"], "output.checkpoint_every"))
+    return batch
