@@ -1,0 +1,237 @@
+"""Shared machinery of the figure scripts (scripts/figures/fig*.py).
+
+Each figure script describes a sweep as a list of run configurations (one per parameter point
+and replica), a *sampler* that turns the live simulation into a few numbers every
+``sample_every`` time units, and a reducer that writes the CSV and the PNG. Nothing big is
+stored: observables are computed on the fly from ``sim.tissue_fields()`` and
+``sim.cell_series()``.
+
+Sizes (``--size``):
+  tiny   48 x 48, 12 cells, 20 + 20 time units: for the tests only (seconds).
+  small  64 x 64, 23 cells (packing 1.126 as in the paper), a few hundred time units: a
+         smoke-scale run that finishes in minutes on 2 CPU cores.
+  paper  400 x 400, 896 cells, relaxed 200, run 15 000 time units, 5 replicas: the paper's
+         scene; meant for a GPU (--device cuda).
+
+Parameters: the paper's list with the departures of the shipped presets (MODEL.md §7):
+R = 8, lambda = 4, mu = 10 (``--mu``; the presets' mu = 3 lets cells dissolve within a few
+hundred time units at |zeta| = 0.02 on the small lattice, and cannot hold gamma = 0.1; MODEL.md
+§7: mu = 10 holds them), kappa = 0.2, xi = 1, K = 2e-5, dt = 0.2, Heun, float32. J = 4e-3 x ``--j-factor``: factor 1
+(default) is the paper's printed J in MODEL.md §2's units; factor 5 is what the code behind the
+paper effectively used (MODEL.md §9: its J term lacks the dt factor).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import _local  # noqa: E402,F401  (this checkout's warpcell and kernels)
+
+import warp as wp  # noqa: E402
+
+wp.config.log_level = 30  # no module-load chatter
+wp.config.quiet = True
+
+BASE_MODEL = {"R": 8.0, "lambda": 4.0, "gamma": 0.05, "mu": 3.0, "kappa": 0.2, "xi": 1.0,
+              "zeta": 0.0, "K": 2e-5, "J": 4e-3}  # mu from --mu
+J_PAPER = 4e-3
+
+SIZES = {
+    "tiny": dict(L=48, N=12, t_relax=20.0, t_run=20.0, sample_every=5.0, replicas=1, width=8),
+    "small": dict(L=64, N=23, t_relax=100.0, t_run=300.0, sample_every=10.0, replicas=1, width=12),
+    "paper": dict(L=400, N=896, t_relax=200.0, t_run=15000.0, sample_every=50.0, replicas=5, width=24),
+}
+
+
+def parser(description: str) -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(description=description)
+    p.add_argument("--size", choices=sorted(SIZES), default="small")
+    p.add_argument("--device", default="cpu", help="warp device: cpu, cuda, cuda:0 ... (default cpu)")
+    p.add_argument("--replicas", type=int, default=None, help="replicas per parameter point (default by size)")
+    p.add_argument("--out", default="figures_out", help="output directory for the PNG and CSV")
+    p.add_argument("--t-run", type=float, default=None, help="active run length in time units (default by size)")
+    p.add_argument("--t-relax", type=float, default=None, help="passive relaxation (default by size)")
+    p.add_argument("--sample-every", type=float, default=None, help="time units between samples (default by size)")
+    p.add_argument("--width", type=int, default=None,
+                   help="coarse-graining width in nodes (paper 24; default 24/12/8 for paper/small/tiny)")
+    p.add_argument("--j-factor", type=float, default=1.0,
+                   help="J = 4e-3 x this (1: the paper's printed J; 5: the effective J of the code behind the paper)")
+    p.add_argument("--mu", type=float, default=10.0, help="area stiffness mu (default 10; the presets use 3)")
+    p.add_argument("--jobs", type=int, default=1, help="runs in parallel (processes); 1 = in this process")
+    p.add_argument("--seed", type=int, default=1, help="seed of replica 0 (replica r uses seed + r)")
+    return p
+
+
+def settings(args, overrides: dict | None = None) -> dict:
+    """The size's defaults, then the figure's per-size overrides, then the command line."""
+    s = dict(SIZES[args.size])
+    s.update((overrides or {}).get(args.size, {}))
+    for key, attr in (("replicas", "replicas"), ("t_run", "t_run"), ("t_relax", "t_relax"),
+                      ("sample_every", "sample_every"), ("width", "width")):
+        v = getattr(args, attr)
+        if v is not None:
+            s[key] = v
+    s.update(mu=args.mu, size=args.size, device=args.device, j_factor=args.j_factor, seed=args.seed, jobs=args.jobs,
+             out=args.out)
+    return s
+
+
+def make_config(s: dict, replica: int, **model) -> dict:
+    """One run: lattice and timing from settings ``s``, model values on top of BASE_MODEL."""
+    m = dict(BASE_MODEL)
+    m["J"] = J_PAPER * s["j_factor"]
+    m["mu"] = s["mu"]
+    m.update(model)
+    return dict(L=s["L"], N=s["N"], t_relax=s["t_relax"], t_run=s["t_run"], sample_every=s["sample_every"],
+                width=s["width"], device=s["device"], seed=s["seed"] + replica, replica=replica, model=m)
+
+
+def build(cfg: dict):
+    """Seeded, relaxed simulation of one configuration (clock at 0)."""
+    from warpcell import Simulation
+
+    params = {**cfg["model"], "dt": 0.2, "integrator": "heun", "stencil": "5pt", "precision": "float32",
+              "check_every": 10}
+    sim = Simulation.seeded(cfg["N"], cfg["L"], cfg["L"], params, seed=cfg["seed"], device=cfg["device"])
+    sim.relax(cfg["t_relax"])
+    return sim
+
+
+def run_one(job):
+    """Run one configuration, calling ``sampler(sim, fields, cells, cfg)`` at t = 0, every
+    ``sample_every`` and at the end; returns dict(cfg, t, samples, status, wall).
+
+    A blow-up (StabilityError) ends the run early; the samples before it are kept and
+    ``status`` says where it stopped. A sample holding ``stop=True`` ends the run there (e.g.
+    once the first defect pair is seen). ``final`` holds the last tissue fields and cell
+    series (and the per-cell fields when ``cfg['keep_cells']``)."""
+    cfg, sampler = job
+    from warpcell.errors import StabilityError
+
+    t0 = time.time()
+    sim = build(cfg)
+    dt = sim.numerics.dt
+    steps_per = max(1, round(cfg["sample_every"] / dt))
+    total = round(cfg["t_run"] / dt)
+    times, samples, status = [], [], "ok"
+
+    final = {}
+
+    def take():
+        fields, cells = sim.tissue_fields(), sim.cell_series()
+        samples.append(sampler(sim, fields, cells, cfg))
+        times.append(float(sim.time))
+        final.update(fields=fields, cells=cells)
+        return bool(samples[-1].get("stop", False))
+
+    stopped = take()
+    done = 0
+    while done < total and not stopped:
+        n = min(steps_per, total - done)
+        try:
+            sim.step(n)
+        except StabilityError as e:
+            status = f"stopped at t={sim.time:.1f}: {str(e)[:120]}"
+            break
+        done += n
+        stopped = take()
+    if cfg.get("keep_cells"):
+        final["cell_fields"] = sim.cell_fields()
+    return dict(cfg=cfg, t=np.array(times), samples=samples, status=status, wall=time.time() - t0, final=final)
+
+
+def run_sweep(configs, sampler, jobs: int = 1, log=print):
+    """Run every configuration (in ``jobs`` processes when > 1); results in the same order."""
+    jobs_list = [(c, sampler) for c in configs]
+    t0 = time.time()
+    if jobs <= 1 or len(configs) == 1:
+        out = []
+        for i, j in enumerate(jobs_list):
+            out.append(run_one(j))
+            _log_run(log, i, len(configs), out[-1], t0)
+        return out
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as pool:
+        out = list(pool.map(run_one, jobs_list))
+    for i, r in enumerate(out):
+        _log_run(log, i, len(configs), r, t0)
+    return out
+
+
+def _log_run(log, i, n, r, t0):
+    m = r["cfg"]["model"]
+    log(f"[{i + 1}/{n}] zeta={m['zeta']:+.3g} gamma={m['gamma']:g} K={m['K']:g} J={m['J']:g} "
+        f"seed={r['cfg']['seed']}: t_end={r['t'][-1]:.0f} {r['status']} ({r['wall']:.1f} s; {time.time() - t0:.0f} s total)")
+
+
+def mean_std(values):
+    v = np.asarray([x for x in values if np.isfinite(x)], float)
+    if v.size == 0:
+        return math.nan, math.nan
+    return float(v.mean()), float(v.std())
+
+
+def write_csv(path, rows, header_comment: str | None = None):
+    """Rows (dicts) to CSV; columns in first-seen order. Optional '# ...' comment lines first."""
+    cols = []
+    for r in rows:
+        for k in r:
+            if k not in cols:
+                cols.append(k)
+    with open(path, "w", newline="") as f:
+        if header_comment:
+            for line in header_comment.strip().splitlines():
+                f.write(f"# {line}\n")
+        w = csv.DictWriter(f, fieldnames=cols)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
+    return path
+
+
+def read_csv(path):
+    with open(path) as f:
+        lines = [line for line in f if not line.startswith("#")]
+    return list(csv.DictReader(lines))
+
+
+def describe(s: dict) -> str:
+    return (f"size={s['size']} lattice={s['L']}x{s['L']} N={s['N']} t_relax={s['t_relax']:g} t_run={s['t_run']:g} "
+            f"sample_every={s['sample_every']:g} width={s['width']} replicas={s['replicas']} "
+            f"J={J_PAPER * s['j_factor']:g} (j_factor={s['j_factor']:g}) device={s['device']}; "
+            f"mu={s['mu']:g} R=8 lambda=4 kappa=0.2 xi=1 K=2e-5 dt=0.2 heun float32")
+
+
+def outdir(s: dict) -> Path:
+    p = Path(s["out"])
+    p.mkdir(parents=True, exist_ok=True)
+    return p
+
+
+def figure(nrows, ncols, size=(4.0, 3.2)):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(nrows, ncols, figsize=(size[0] * ncols, size[1] * nrows), squeeze=False)
+    return fig, axes
+
+
+def save(fig, path, dpi=80):
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    return path
