@@ -49,7 +49,7 @@ J_PAPER = 4e-3
 
 SIZES = {
     "tiny": dict(L=48, N=12, t_relax=20.0, t_run=20.0, sample_every=5.0, replicas=1, width=8),
-    "small": dict(L=64, N=23, t_relax=100.0, t_run=300.0, sample_every=10.0, replicas=1, width=12),
+    "small": dict(L=64, N=23, t_relax=100.0, t_run=300.0, sample_every=10.0, replicas=2, width=12),
     "paper": dict(L=400, N=896, t_relax=200.0, t_run=15000.0, sample_every=50.0, replicas=5, width=24),
 }
 
@@ -210,6 +210,12 @@ def describe(s: dict) -> str:
             f"sample_every={s['sample_every']:g} width={s['width']} replicas={s['replicas']} "
             f"J={J_PAPER * s['j_factor']:g} (j_factor={s['j_factor']:g}) device={s['device']}; "
             f"mu={s['mu']:g} R=8 lambda=4 kappa=0.2 xi=1 K=2e-5 dt=0.2 heun float32")
+
+
+def wrapped(s: dict, width: int = 60) -> str:
+    import textwrap
+
+    return "\n".join(textwrap.wrap(describe(s), width))
 
 
 def outdir(s: dict) -> Path:

@@ -23,7 +23,7 @@ from warpcell import analysis as wa  # noqa: E402
 
 OVERRIDES = {
     "tiny": dict(t_run=20.0, sample_every=5.0, zeta=0.02, zetas_c=[0.04], onset_t_run=20.0),
-    "small": dict(t_run=400.0, sample_every=5.0, zeta=0.02, zetas_c=[0.015, 0.02, 0.03], onset_t_run=600.0),
+    "small": dict(t_run=600.0, sample_every=5.0, zeta=0.01, zetas_c=[0.015, 0.02, 0.03], onset_t_run=600.0),
     "paper": dict(t_run=15000.0, sample_every=10.0, zeta=0.02, zetas_c=[0.005, 0.01, 0.02, 0.04, 0.08],
                   onset_t_run=15000.0),
 }
@@ -83,7 +83,8 @@ def main(argv=None):
         t = mine[0]["t"][:n]
         for key, lab, ls in (("b", "bend b", "-"), ("s", "splay s", "--")):
             v = np.array([[smp[key] for smp in r["samples"][:n]] for r in mine])
-            ax[1, col].semilogy(t, np.maximum(v.mean(0), 1e-12), ls, label=lab)
+            keep = t > 0
+            ax[1, col].semilogy(t[keep], v.mean(0)[keep], ls, label=lab)
         ax[1, col].set_xlabel("t")
         ax[1, col].set_title(f"(b) zeta={sign * z:+g}, gamma=0.05, width {s['width']}")
         ax[1, col].legend()
@@ -98,7 +99,7 @@ def main(argv=None):
     ax[0, 2].set_title("(c) first defect pair, gamma=0.1")
     ax[0, 2].legend()
     ax[1, 2].axis("off")
-    ax[1, 2].text(0, 0.5, common.describe(s).replace("; ", "\n").replace(" ", "\n", 3), fontsize=7, va="center")
+    ax[1, 2].text(0, 0.5, common.wrapped(s), fontsize=7, va="center")
     common.save(fig, out / "fig2_bend_splay.png")
     for a in sorted(onset):
         print(f"zeta={a:+g}: first pair at t = {onset[a]}")

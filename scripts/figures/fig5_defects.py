@@ -1,0 +1,202 @@
+"""Paper Fig. 5: topological defect statistics.
+
+(a) pair-creation rate and defect density against |zeta| for several gamma (solid extensile,
+dotted contractile); (b) mean defect speed / mean v_rms for +1/2 and -1/2; (c) MSD from creation
+(/R^2) against time since creation (x R K) at the largest |zeta|; (d) diffusion exponent
+against |zeta|; (e) flow and director averaged around +1/2 and -1/2 defects (extensile, largest
+|zeta|, gamma = 0.1). Defects come from Q coarse-grained over ``width`` nodes, sampled every
+``sample_every``; tracks link them by the periodic minimum image (max step 6 nodes). Rates and
+densities count only the part of each run after its first defect. Rescaled columns: rate x R/K
+(per R^2 of area and per 1/(R K) of time), density x R^2.
+
+    PYTHONPATH=. python scripts/figures/fig5_defects.py --size small --out docs/figures
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import common  # noqa: E402
+
+from warpcell import analysis as wa  # noqa: E402
+
+OVERRIDES = {
+    "tiny": dict(t_run=30.0, sample_every=3.0, zetas=[0.05], gammas=[0.1]),
+    "small": dict(t_run=400.0, sample_every=2.0, zetas=[0.02, 0.04], gammas=[0.05, 0.1]),
+    "paper": dict(t_run=15000.0, sample_every=10.0, zetas=[0.005, 0.01, 0.02, 0.04, 0.06, 0.08],
+                  gammas=[0.01, 0.05, 0.1]),
+}
+MAX_STEP = 6.0
+
+
+def sample(sim, fields, cells, cfg):
+    Qxx, Qxy, vx, vy = fields["Qxx"], fields["Qxy"], fields["vx"], fields["vy"]
+    found = wa.defects(Qxx, Qxy, cfg["width"])
+    hw = min(24, cfg["L"] // 4)
+    out = dict(x=np.asarray(found.x), y=np.asarray(found.y), charge=np.asarray(found.charge),
+               vrms=wa.v_rms(vx, vy))
+    for q, key in ((0.5, "plus"), (-0.5, "minus")):
+        avg = wa.defect_averaged_fields(found, vx, vy, Qxx, Qxy, hw, charge=q)
+        if avg.count:
+            out[key] = (avg.count, avg.count * avg.vx, avg.count * avg.vy, avg.count * avg.Qxx, avg.count * avg.Qxy)
+    return out
+
+
+class _Frame:
+    def __init__(self, smp):
+        self.x, self.y, self.charge = smp["x"], smp["y"], smp["charge"]
+
+
+def analyse(r):
+    cfg, m = r["cfg"], r["cfg"]["model"]
+    t = np.asarray(r["t"])
+    frames = [_Frame(smp) for smp in r["samples"]]
+    n = np.array([len(f.x) for f in frames])
+    area = cfg["L"] ** 2
+    vrms = float(np.mean([smp["vrms"] for smp in r["samples"][1:]])) if len(t) > 1 else np.nan
+    res = dict(zeta=m["zeta"], gamma=m["gamma"], replica=cfg["replica"], t_end=float(t[-1]), v_rms=vrms,
+               status=r["status"])
+    first = np.flatnonzero(n > 0)
+    if first.size == 0 or first[0] >= len(t) - 2:
+        res.update(t_first=np.nan, rate=np.nan, rate_scaled=np.nan, density=np.nan, density_R2=np.nan,
+                   speed_plus_over_vrms=np.nan, speed_minus_over_vrms=np.nan, alpha_plus=np.nan,
+                   alpha_minus=np.nan, n_tracks_plus=0, n_tracks_minus=0)
+        return res, {}
+    f0 = first[0]
+    tracks = wa.track_defects(frames[f0:], (cfg["L"], cfg["L"]), MAX_STEP, times=t[f0:])
+    rate = wa.pair_creation_rate(tracks, t[-1] - t[f0], area)
+    dens = float(np.mean(wa.defect_density(frames[f0:], area)))
+    res.update(t_first=float(t[f0]), rate=rate, rate_scaled=rate * m["R"] / m["K"], density=dens,
+               density_R2=dens * m["R"] ** 2)
+    msd = {}
+    for q, key in ((0.5, "plus"), (-0.5, "minus")):
+        mine = [tr for tr in tracks if tr.charge == q]
+        long = [tr for tr in mine if tr.frames.size >= 3]
+        sp = wa.defect_speeds(long)
+        res[f"speed_{key}_over_vrms"] = float(np.nanmean(sp)) / vrms if len(long) and vrms > 0 else np.nan
+        lag, d2, cnt = wa.msd_from_creation(mine, created_only=True)
+        if lag.size < 4:
+            lag, d2, cnt = wa.msd_from_creation(mine, created_only=False)
+        good = cnt >= 2
+        lag, d2, cnt = lag[good], d2[good], cnt[good]
+        msd[key] = (lag, d2, cnt)
+        if lag.size >= 4:
+            hi = lag[-1]
+            alpha = wa.diffusion_exponent(lag, d2, lag_range=(max(lag[1], hi / 10), hi))
+        else:
+            alpha = np.nan
+        res[f"alpha_{key}"] = float(alpha)
+        res[f"n_tracks_{key}"] = len(mine)
+    return res, msd
+
+
+def main(argv=None):
+    args = common.parser(__doc__.splitlines()[0]).parse_args(argv)
+    s = common.settings(args, OVERRIDES)
+    out = common.outdir(s)
+    print(common.describe(s))
+    configs = [common.make_config(s, r, zeta=sign * z, gamma=g)
+               for g in s["gammas"] for z in s["zetas"] for sign in (+1, -1) for r in range(s["replicas"])]
+    res = common.run_sweep(configs, sample, s["jobs"])
+
+    rows, msds, summary = [], {}, []
+    for r in res:
+        row, msd = analyse(r)
+        summary.append(row)
+        rows.append(dict(panel="run", **row))
+        msds[(row["zeta"], row["gamma"], row["replica"])] = msd
+    zmax, gref = max(s["zetas"]), max(s["gammas"])
+    for (z, g, rep), msd in msds.items():
+        if abs(z) == zmax and g == gref:
+            for key, (lag, d2, cnt) in msd.items():
+                for a, b_, c in zip(lag, d2, cnt):
+                    rows.append(dict(panel=f"msd_{key}", zeta=z, gamma=g, replica=rep, lag=float(a), msd=float(b_),
+                                     count=int(c)))
+    # (e) defect-averaged fields, extensile, largest |zeta|, gamma = gref
+    avgs = {}
+    for r in res:
+        m = r["cfg"]["model"]
+        if m["zeta"] == zmax and m["gamma"] == gref:
+            for key in ("plus", "minus"):
+                for smp in r["samples"]:
+                    if key in smp:
+                        acc = avgs.setdefault(key, [0, 0, 0, 0, 0])
+                        for i in range(5):
+                            acc[i] = acc[i] + smp[key][i]
+    for key, acc in avgs.items():
+        rows.append(dict(panel=f"avg_{key}", zeta=zmax, gamma=gref, count=int(acc[0]),
+                         mean_vxi_ahead=float(np.mean((acc[1] / acc[0])[:, acc[1].shape[1] // 2 + 1:]))))
+    common.write_csv(out / "fig5_defects.csv", rows, common.describe(s))
+
+    fig, ax = common.figure(2, 4)
+    groups = {}
+    for row in summary:
+        groups.setdefault((row["gamma"], np.sign(row["zeta"])), {}).setdefault(abs(row["zeta"]), []).append(row)
+
+    def curve(a, key, label_fmt, colour_by_gamma=True, keys=None):
+        for (g, sign), byz in sorted(groups.items()):
+            zs = sorted(byz)
+            ms = [common.mean_std([rw[key] for rw in byz[z]]) for z in zs]
+            a.errorbar(zs, [x[0] for x in ms], [x[1] for x in ms], fmt="o-" if sign > 0 else "s:",
+                       label=label_fmt.format(g=g, kind="ext" if sign > 0 else "contr"))
+
+    curve(ax[0, 0], "rate_scaled", "gamma={g:g} {kind}")
+    ax[0, 0].set_title("(a) pair-creation rate x R/K")
+    curve(ax[1, 0], "density_R2", "gamma={g:g} {kind}")
+    ax[1, 0].set_title("(a) defect density x R^2")
+    for (g, sign), byz in sorted(groups.items()):
+        if g != gref:
+            continue
+        zs = sorted(byz)
+        for key, col in (("speed_plus_over_vrms", "C3"), ("speed_minus_over_vrms", "C0")):
+            ms = [common.mean_std([rw[key] for rw in byz[z]]) for z in zs]
+            ax[0, 1].errorbar(zs, [x[0] for x in ms], [x[1] for x in ms], fmt="o-" if sign > 0 else "s:", color=col,
+                              label=f"{'+' if 'plus' in key else '-'}1/2 {'ext' if sign > 0 else 'contr'}")
+        for key, col in (("alpha_plus", "C3"), ("alpha_minus", "C0")):
+            ms = [common.mean_std([rw[key] for rw in byz[z]]) for z in zs]
+            ax[1, 1].errorbar(zs, [x[0] for x in ms], [x[1] for x in ms], fmt="o-" if sign > 0 else "s:", color=col,
+                              label=f"{'+' if 'plus' in key else '-'}1/2 {'ext' if sign > 0 else 'contr'}")
+    ax[0, 1].set_title(f"(b) defect speed / v_rms, gamma={gref:g}")
+    ax[1, 1].set_title(f"(d) MSD exponent, gamma={gref:g}")
+    ax[1, 1].axhline(1, color="k", lw=0.5)
+    RK = 8 * common.BASE_MODEL["K"]
+    for col_i, sign in enumerate((+1, -1)):
+        a = ax[col_i, 2]
+        for (z, g, rep), msd in msds.items():
+            if z == sign * zmax and g == gref and rep == 0:
+                for key, col in (("plus", "C3"), ("minus", "C0")):
+                    if key in msd and msd[key][0].size > 1:
+                        lag, d2, _ = msd[key]
+                        a.loglog(lag[1:] * RK, d2[1:] / 64, color=col, label=f"{'+' if key == 'plus' else '-'}1/2")
+        a.set_title(f"(c) MSD/R^2, zeta={sign * zmax:+g}")
+        a.set_xlabel("t x R K")
+    for i, key in enumerate(("plus", "minus")):
+        a = ax[i, 3]
+        if key in avgs:
+            acc = avgs[key]
+            svals = np.arange(acc[1].shape[0]) - acc[1].shape[0] // 2
+            vxm, vym = acc[1] / acc[0], acc[2] / acc[0]
+            a.imshow(np.hypot(vxm, vym), origin="lower", extent=[svals[0], svals[-1], svals[0], svals[-1]],
+                     cmap="viridis")
+            st = max(1, len(svals) // 12)
+            a.quiver(svals[::st], svals[::st], vxm[::st, ::st], vym[::st, ::st], color="w")
+            a.set_title(f"(e) flow around {'+' if key == 'plus' else '-'}1/2 (n={int(acc[0])})")
+        else:
+            a.set_title(f"(e) no {'+' if key == 'plus' else '-'}1/2 defects")
+    for a in ax[:, :2].ravel():
+        a.set_xlabel("|zeta|")
+        a.legend(fontsize=6)
+    for a in ax[:, 2]:
+        a.legend(fontsize=6)
+    common.save(fig, out / "fig5_defects.png")
+    for row in summary:
+        print({k: (round(v, 4) if isinstance(v, float) else v) for k, v in row.items() if k != "status"})
+    return out
+
+
+if __name__ == "__main__":
+    main()
