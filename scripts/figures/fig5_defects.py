@@ -189,9 +189,9 @@ def main(argv=None):
             a.set_title(f"(e) no {'+' if key == 'plus' else '-'}1/2 defects")
     for a in ax[:, :2].ravel():
         a.set_xlabel("|zeta|")
-        a.legend(fontsize=6)
-    for a in ax[:, 2]:
-        a.legend(fontsize=6)
+    for a in ax[:, :3].ravel():
+        if a.get_legend_handles_labels()[0]:
+            a.legend(fontsize=6)
     common.save(fig, out / "fig5_defects.png")
     for row in summary:
         print({k: (round(v, 4) if isinstance(v, float) else v) for k, v in row.items() if k != "status"})

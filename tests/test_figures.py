@@ -1,0 +1,77 @@
+"""The figure scripts (scripts/figures/) run end to end at --size tiny and write a PNG and a CSV
+with the expected columns and finite numbers where the tiny run must have them."""
+
+import importlib.util
+import math
+import sys
+from pathlib import Path
+
+import pytest
+
+FIG_DIR = Path(__file__).resolve().parents[1] / "scripts" / "figures"
+sys.path.insert(0, str(FIG_DIR))
+
+
+def _load(name):
+    spec = importlib.util.spec_from_file_location(f"figscript_{name}", FIG_DIR / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _finite(rows, cols):
+    for r in rows:
+        for c in cols:
+            assert r[c] not in ("", None), (c, r)
+            assert math.isfinite(float(r[c])), (c, r)
+
+
+CASES = {
+    # script: (csv columns that must exist, columns that must be finite in every row of `where`, where)
+    "fig2_bend_splay": (["panel", "zeta", "gamma", "replica", "t", "bend", "splay", "n_defects", "t_first_pair",
+                         "t_first_pair_RK", "status"], ["zeta", "t", "bend", "splay", "n_defects"], ("panel", "b")),
+    "fig4_activity_threshold": (["panel", "zeta", "K", "J", "replica", "t_end", "bend_end", "splay_end",
+                                 "growth_rate", "zeta_c", "status"],
+                                ["zeta", "K", "J", "bend_end", "splay_end"], ("panel", "a")),
+    "fig5_defects": (["panel", "zeta", "gamma", "replica", "t_end", "v_rms", "rate", "rate_scaled", "density",
+                      "density_R2", "speed_plus_over_vrms", "speed_minus_over_vrms", "alpha_plus", "alpha_minus",
+                      "n_tracks_plus", "n_tracks_minus", "status"], ["zeta", "gamma", "t_end", "v_rms"],
+                     ("panel", "run")),
+    "fig6_flow": (["zeta", "gamma", "replica", "t_end", "v_rms", "v_sum", "vorticity_length", "div_abs",
+                   "div_over_vrms_R", "vortex_count", "status"],
+                  ["zeta", "v_rms", "v_sum", "div_abs", "div_over_vrms_R", "vortex_count"], None),
+    "fig7_gaps": (["zeta", "gamma", "mu", "replica", "t_end", "empty_end", "empty_max", "area_mean", "area_std",
+                   "status"], ["zeta", "empty_end", "empty_max", "area_mean", "area_std"], None),
+}
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_figure_script_tiny(name, tmp_path):
+    import common
+
+    mod = _load(name)
+    out = mod.main(["--size", "tiny", "--device", "cpu", "--out", str(tmp_path)])
+    assert Path(out) == tmp_path
+    png, csv_path = tmp_path / f"{name}.png", tmp_path / f"{name}.csv"
+    assert png.exists() and png.stat().st_size > 1000
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    rows = common.read_csv(csv_path)
+    assert rows, "empty CSV"
+    cols, finite, where = CASES[name]
+    assert set(cols) <= set(rows[0].keys()), set(cols) - set(rows[0].keys())
+    sel = [r for r in rows if where is None or r[where[0]] == where[1]]
+    assert sel
+    _finite(sel, finite)
+    assert all(r["status"] == "ok" for r in sel if "status" in r and r["status"] not in ("", "fit"))
+
+
+def test_sizes_and_j_factor():
+    import common
+
+    args = common.parser("x").parse_args(["--size", "paper", "--j-factor", "5"])
+    s = common.settings(args)
+    assert (s["L"], s["N"], s["t_run"], s["replicas"], s["width"]) == (400, 896, 15000.0, 5, 24)
+    cfg = common.make_config(s, 2, zeta=0.01)
+    assert cfg["model"]["J"] == pytest.approx(0.02) and cfg["seed"] == 3 and cfg["model"]["mu"] == 10.0
+    small = common.settings(common.parser("x").parse_args([]))
+    assert small["L"] == 64 and small["N"] == 23 and small["device"] == "cpu"
