@@ -36,12 +36,9 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-import _local  # noqa: E402,F401  (this checkout's warpcell and kernels)
-
 import warp as wp  # noqa: E402
 
 wp.config.log_level = 30  # no module-load chatter
-wp.config.quiet = True
 
 BASE_MODEL = {"R": 8.0, "lambda": 4.0, "gamma": 0.05, "mu": 3.0, "kappa": 0.2, "xi": 1.0,
               "zeta": 0.0, "K": 2e-5, "J": 4e-3}  # mu from --mu
