@@ -13,16 +13,16 @@ def _intact(sim):
     return cells["area"] / sim.model.A0, phi_max
 
 
-@pytest.mark.parametrize("name,overrides", [
-    ("bend", ["run.t_relax=50"]),
-    ("splay", ["run.t_relax=50"]),
+@pytest.mark.parametrize("name,overrides,t_run", [
+    ("bend", [], 400.0),  # past t = 288, where zeta = 0.02 dissolved a cell
+    ("splay", ["run.t_relax=50"], 50.0),
     # The paper scene at its density (896 cells on 400^2 -> 56 on 100^2), shortened.
-    ("paper", ["lattice.Lx=100", "lattice.Ly=100", "cells.N=56", "run.t_relax=50"]),
+    ("paper", ["lattice.Lx=100", "lattice.Ly=100", "cells.N=56", "run.t_relax=50"], 50.0),
 ])
-def test_preset_keeps_cells_intact(device, name, overrides):
+def test_preset_keeps_cells_intact(device, name, overrides, t_run):
     scene = apply_overrides(load_preset(name), overrides + [f"run.device={device}"])
     sim = driver.build_simulation(scene)
-    sim.step(round(50 / scene["numerics"]["dt"]))
+    sim.step(round(t_run / scene["numerics"]["dt"]))
     area, phi_max = _intact(sim)
     assert area.min() > 0.3, area.min()  # compressed cells sit at ~0.5-0.66 A0 (MODEL.md §7)
     assert area.max() < 1.2
