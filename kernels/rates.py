@@ -76,4 +76,22 @@ def build_updates(scalar):
         j = wp.tid()
         out[j] = y0[j] + half_dt * (k1[j] + k2[j])
 
-    return euler_update, heun_update
+    @wp.kernel(module="unique")
+    def stage_update(
+        y1: wp.array(dtype=scalar),
+        y2: wp.array(dtype=scalar),
+        y0: wp.array(dtype=scalar),
+        l1: wp.array(dtype=scalar),
+        l0: wp.array(dtype=scalar),
+        a: scalar,
+        b: scalar,
+        c: scalar,
+        d: scalar,
+        e: scalar,
+        out: wp.array(dtype=scalar),
+    ):
+        """out = a y1 + b y2 + c y0 + d l1 + e l0 (a stage of the Runge-Kutta-Legendre recurrence)."""
+        j = wp.tid()
+        out[j] = a * y1[j] + b * y2[j] + c * y0[j] + d * l1[j] + e * l0[j]
+
+    return euler_update, heun_update, stage_update

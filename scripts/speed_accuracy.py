@@ -56,7 +56,8 @@ def run(start, T, dt, integrator="heun", stencil="5pt", dtype="float64", patch=0
     phi0, theta0 = start
     steps = round(T / dt)
     assert abs(steps * dt - T) < 1e-9 * T, f"T = {T} is not a whole number of steps of {dt}"
-    params = {**SCENE, "dt": dt, "integrator": integrator, "stencil": stencil, "patch": patch}
+    integrator, _, stages = integrator.partition("-")  # "rkl2-5": RKL2 with 5 stages
+    params = {**SCENE, "dt": dt, "integrator": integrator, "stencil": stencil, "patch": patch, "stages": int(stages or 5)}
     best, out = math.inf, None
     # compile (module load) outside the timing: one throw-away step of the same configuration
     warm = warpcell.Simulation.from_fields(phi0, theta0, params, device=device, dtype=dtype)
@@ -96,7 +97,7 @@ def plot(rows, path, device_name):
                     continue
                 lab = m + (" vs 9pt ref" if "9pt" in m and refname == "own" else " vs 5pt ref" if refname == "5pt" else "")
                 ax.plot([r["s_per_time"] for r in sel], [max(r[key], 1e-17) for r in sel], ls, marker="o", ms=3.5, label=lab)
-                if refname == "own" and m in ("heun 5pt float64", "euler 5pt float64"):
+                if refname == "own" and (m in ("heun 5pt float64", "euler 5pt float64") or m.startswith("rkl2")):
                     for r in sel:
                         ax.annotate(f"{r['dt']:g}", (r["s_per_time"], r[key]), fontsize=6, xytext=(3, 3), textcoords="offset points")
         ax.set(xscale="log", yscale="log", xlabel=f"wall seconds per simulated time unit ({device_name})", ylabel=label)
@@ -120,6 +121,8 @@ def main(argv=None):
     ap.add_argument("--dt-ref", type=float, default=0.005)
     ap.add_argument("--dts", type=float, nargs="+", default=[0.5, 0.4, 0.2, 0.1, 0.05, 0.025])
     ap.add_argument("--patches", type=int, nargs="*", default=[37, 51])
+    ap.add_argument("--rkl2-dts", type=float, nargs="+", default=[4.0, 2.0, 1.0, 0.5],
+                    help="steps for the RKL2 super-time-steppers (5 and 8 stages)")
     ap.add_argument("--repeats", type=int, default=1, help="timed repeats per point (fastest kept)")
     ap.add_argument("--quick", action="store_true", help="T = 4, dts 0.4 0.1 0.025, dt_ref 0.0125, no patch sweep")
     ap.add_argument("--csv", default="docs/figures/speed_accuracy.csv")
@@ -134,7 +137,7 @@ def main(argv=None):
         plot(rows, a.plot, f"{dev.alias}: {dev.name}")
         return rows
     if a.quick:
-        a.T, a.dts, a.dt_ref, a.patches = 4.0, [0.4, 0.1, 0.025], 0.0125, []
+        a.T, a.dts, a.dt_ref, a.patches, a.rkl2_dts = 4.0, [0.4, 0.1, 0.025], 0.0125, [], [2.0, 1.0]
     t0 = time.perf_counter()
     start = start_state(a.device)
     print(f"start state relaxed ({time.perf_counter() - t0:.1f} s)", flush=True)
@@ -158,10 +161,11 @@ def main(argv=None):
     configs.append(("heun", "9pt", "float32", 0))
     for P in a.patches:
         configs.append(("heun", "5pt", "float64", P))
+    configs += [("rkl2-5", "5pt", "float64", 0), ("rkl2-8", "5pt", "float64", 0)]
     rows = []
     for integ, st, dtype, P in configs:
         name = f"{integ} {st} {dtype}" + (f" P={P}" if P else "")
-        for dt in a.dts:
+        for dt in (a.rkl2_dts if integ.startswith("rkl2") else a.dts):
             try:
                 phi, th, spt = run(start, a.T, dt, integ, st, dtype, P, a.device, a.repeats)
             except warpcell.StabilityError as err:

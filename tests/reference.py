@@ -86,9 +86,24 @@ class Reference:
                       Qxx=Qxx, Qxy=Qxy, vx=vx, vy=vy, phi_sum=phi.sum(axis=0))
         return dphi, dtheta, extras
 
-    def step(self, dt, integrator="heun"):
+    def step(self, dt, integrator="heun", stages=5):
         k1, l1, _ = self.rates(self.phi, self.theta)
-        if integrator == "heun":
+        if integrator == "rkl2":  # Meyer, Balsara & Aslam (2014), eqs. for RKL2, written out here independently
+            s = stages
+            b = lambda j: 1 / 3 if j < 2 else (j * j + j - 2) / (2 * j * (j + 1))  # noqa: E731
+            w1 = 4 / (s * s + s - 2)
+            y0 = (self.phi, self.theta)
+            l0 = (k1, l1)
+            ym2 = y0
+            ym1 = (self.phi + b(1) * w1 * dt * k1, self.theta + b(1) * w1 * dt * l1)
+            for j in range(2, s + 1):
+                mu, nu = (2 * j - 1) / j * b(j) / b(j - 1), -(j - 1) / j * b(j) / b(j - 2)
+                lj = self.rates(*ym1)[:2]
+                yj = tuple(mu * ym1[q] + nu * ym2[q] + (1 - mu - nu) * y0[q] + mu * w1 * dt * lj[q]
+                           - (1 - b(j - 1)) * mu * w1 * dt * l0[q] for q in (0, 1))
+                ym2, ym1 = ym1, yj
+            self.phi, self.theta = ym1
+        elif integrator == "heun":
             k2, l2, _ = self.rates(self.phi + dt * k1, self.theta + dt * l1)
             self.phi = self.phi + 0.5 * dt * (k1 + k2)
             self.theta = self.theta + 0.5 * dt * (l1 + l2)

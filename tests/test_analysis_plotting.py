@@ -1,11 +1,15 @@
 """Plotting smoke tests: the right artists appear and files are written (Agg, no display)."""
 
+import shutil
+import subprocess
+
 import matplotlib
 
 matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+import pytest  # noqa: E402
 from PIL import Image  # noqa: E402
 
 from warpcell.analysis import defects  # noqa: E402
@@ -55,3 +59,15 @@ def test_write_movie_writes_all_frames(tmp_path, monkeypatch):
     assert path.suffix == ".gif" and seen == [0, 1, 2]
     with Image.open(path) as im:
         assert im.n_frames == 3
+
+
+@pytest.mark.skipif(shutil.which("ffmpeg") is None or shutil.which("ffprobe") is None, reason="needs ffmpeg")
+def test_write_movie_writes_mp4_with_ffmpeg(tmp_path):
+    def draw(fig, i):
+        plot_phi(fig.add_subplot(), np.roll(np.eye(16), i, axis=1))
+
+    path = write_movie(draw, 4, tmp_path / "m.mp4", figsize=(2, 2), dpi=40)
+    assert path.suffix == ".mp4"
+    probe = subprocess.run(["ffprobe", "-v", "error", "-count_frames", "-show_entries", "stream=nb_read_frames",
+                            "-of", "csv=p=0", str(path)], capture_output=True, text=True, check=True)
+    assert int(probe.stdout.strip()) == 4

@@ -164,7 +164,7 @@ def test_activity_grows_bend_if_extensile_splay_if_contractile(device, zeta):
         assert max(ratios) < 0.5, ratios
 
 
-@pytest.mark.parametrize("integrator,order", [("heun", 2), ("euler", 1)])
+@pytest.mark.parametrize("integrator,order", [("heun", 2), ("euler", 1), ("rkl2", 2)])
 def test_convergence_order_in_dt(device, confluent, integrator, order):
     phi, theta = confluent
     T = 2.0

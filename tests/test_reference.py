@@ -13,7 +13,7 @@ def _run_both(phi, theta, params, device, dtype, steps):
     ref = Reference(phi, theta, sim.state.origin.numpy()[:, :2], sim.state.patch, params, nine_point=params.get("stencil") == "9pt")
     origin0 = ref.origin.copy()
     for _ in range(steps):
-        ref.step(params["dt"], params.get("integrator", "heun"))
+        ref.step(params["dt"], params.get("integrator", "heun"), params.get("stages", 5))
     sim.step(steps)
     return sim, ref, origin0
 
@@ -23,7 +23,7 @@ def _rel(a, b):
 
 
 @pytest.mark.parametrize("dtype,tol", [("float64", 1e-10), ("float32", 1e-4)])
-@pytest.mark.parametrize("integrator", ["heun", "euler"])
+@pytest.mark.parametrize("integrator", ["heun", "euler", "rkl2"])
 def test_matches_reference(active_start, device, dtype, tol, integrator):
     phi, theta = active_start
     params = {**ACTIVE, "integrator": integrator}

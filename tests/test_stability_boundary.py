@@ -145,3 +145,22 @@ def test_tissue_near_boundary_is_accurate():
     a, b = near.cell_fields(), fine.cell_fields()
     assert abs(a.max() - b.max()) < 0.01
     assert np.max(np.abs(a - b)) < 0.1  # the same cells in the same places (not a different state)
+
+
+# RKL2 super-time-stepping (integrator = "rkl2"): the stability limit grows as (s^2 + s - 2)/4 times the
+# explicit one. Measured 2026-12-13 (bisection to ~0.5 %, this lone cell, float64, the run length above):
+# s = 3: 1.783, s = 5: 4.524, s = 8: 10.735, against 2.5, 7.0, 17.5 x 0.617 = 1.54, 4.32, 10.8 predicted.
+RKL2_DT_C = {3: 1.783, 5: 4.524, 8: 10.735}
+
+
+@pytest.mark.parametrize("stages", sorted(RKL2_DT_C))
+def test_rkl2_boundary(stages):
+    dt_c = RKL2_DT_C[stages]
+    assert abs(dt_c / ((stages * stages + stages - 2) / 4 * DT_C) - 1) < 0.2  # the super-time-step law
+    sim = lone_cell(0.9 * dt_c, "float64", integrator="rkl2", stages=stages)
+    sim.step(n_steps(0.9 * dt_c))
+    assert np.all(np.isfinite(sim.cell_fields()))
+    assert 0.75 < sim.cell_series()["area"][0] / sim.model.A0 < 0.95
+    sim = lone_cell(1.1 * dt_c, "float64", integrator="rkl2", stages=stages)
+    with pytest.raises(StabilityError):
+        sim.step(n_steps(1.1 * dt_c))

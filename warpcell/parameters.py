@@ -71,7 +71,7 @@ class ModelParameters:
         return replace(self, zeta=0.0, K=0.0, J=0.0)
 
 
-INTEGRATORS = ("heun", "euler")
+INTEGRATORS = ("heun", "euler", "rkl2")
 STENCILS = ("5pt", "9pt")
 PRECISIONS = ("float32", "float64")
 
@@ -82,6 +82,7 @@ class Numerics:
 
     dt: float = 0.1
     integrator: str = "heun"
+    stages: int = 5  # stages of the Runge-Kutta-Legendre (rkl2) super-time-step
     stencil: str = "5pt"
     precision: str = "float32"
     patch: int = 0  # patch side P (odd); 0 = sized from R and lambda
@@ -95,6 +96,7 @@ class Numerics:
     def __post_init__(self):
         _check("dt", self.dt, _real("dt", self.dt) > 0, "> 0")
         _check("integrator", self.integrator, self.integrator in INTEGRATORS, f"one of {INTEGRATORS}")
+        _check("stages", self.stages, isinstance(self.stages, int) and self.stages >= 2, "an integer >= 2")
         _check("stencil", self.stencil, self.stencil in STENCILS, f"one of {STENCILS}")
         _check("precision", self.precision, self.precision in PRECISIONS, f"one of {PRECISIONS}")
         _check(

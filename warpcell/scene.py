@@ -104,7 +104,8 @@ SCHEMA: dict[str, dict[str, Key]] = {
     },
     "numerics": {
         "dt": Key("float", 0.1, "a number > 0", _gt(0)),
-        "integrator": Key("str", "heun", "one of 'heun', 'euler'", choices=("heun", "euler")),
+        "integrator": Key("str", "heun", "one of 'heun', 'euler', 'rkl2'", choices=("heun", "euler", "rkl2")),
+        "stages": Key("int", 5, "an integer >= 2 (stages of rkl2)", _ge(2)),
         "precision": Key("str", "float32", "one of 'float32', 'float64'", choices=("float32", "float64")),
         "stencil": Key("str", "5pt", "one of '5pt', '9pt'", choices=("5pt", "9pt")),
     },

@@ -17,6 +17,20 @@ from warpcell.state import State
 CUDA_CELL_BLOCK = 256  # threads per cell for the kernels that integrate over a patch
 
 
+def rkl2_coefficients(s: int):
+    """Runge-Kutta-Legendre (2nd order) super-time-step of s stages (Meyer, Balsara & Aslam 2014):
+    mu~_1 and, for j = 2..s, (mu_j, nu_j, mu~_j, gamma~_j). Stable for diffusion up to
+    (s^2 + s - 2)/4 times the explicit Euler limit, at s evaluations per step."""
+    b = [1 / 3, 1 / 3, 1 / 3] + [(j * j + j - 2) / (2 * j * (j + 1)) for j in range(3, s + 1)]
+    w1 = 4 / (s * s + s - 2)
+    stages = []
+    for j in range(2, s + 1):
+        mu = (2 * j - 1) / j * b[j] / b[j - 1]
+        nu = -(j - 1) / j * b[j] / b[j - 2]
+        stages.append((mu, nu, mu * w1, -(1 - b[j - 1]) * mu * w1))
+    return b[1] * w1, stages
+
+
 class _Kernels:
     """One specialised build of every stage for a term set, stencil and scalar type."""
 
@@ -69,10 +83,13 @@ class Stepper:
         nine = numerics.stencil == "9pt"
         self.kernels = _Kernels(scalar, model.terms(), nine)
         self.diagnostic_kernels = _Kernels(scalar, model.terms(diagnostics=True), nine)
-        self.euler_update, self.heun_update = rates.build_updates(scalar)
+        self.euler_update, self.heun_update, self.stage_update = rates.build_updates(scalar)
         self.centre_sums, self.recentre, self.shift_patches = patches.build(scalar)
         self.cell_health = checks.build(scalar)
         self.ws = workspace or Workspace(N, P, Lx, self.rows, scalar, device)  # shareable: steppers of one state never overlap
+        if numerics.integrator == "rkl2" and not hasattr(self.ws, "phi_third"):  # a third stage buffer
+            self.ws.phi_third = wp.zeros_like(self.ws.phi_star)
+            self.ws.theta_next, self.ws.theta_third = wp.zeros_like(self.ws.theta_star), wp.zeros_like(self.ws.theta_star)
         # Serial CPU threads pay a per-thread cost: there each thread walks a whole patch row.
         self.use_row_loop(device.is_cpu)
         # Per-cell integrals: one block per cell reduced with tile_sum (a single thread per cell on CPU).
@@ -130,10 +147,37 @@ class Stepper:
             half = self.scalar(0.5 * self.numerics.dt)
             wp.launch(self.heun_update, n_phi, [flat(phi), flat(ws.k1_phi), flat(ws.k2_phi), half], [flat(ws.phi_next)], device=dev)
             wp.launch(self.heun_update, n_theta, [theta, ws.k1_theta, ws.k2_theta, half], [theta], device=dev)
+        elif self.numerics.integrator == "rkl2":
+            self.move_patches(self._rkl2_stages(phi, theta, origin), origin, phi)
+            return
         else:
             wp.launch(self.euler_update, n_phi, [flat(phi), flat(ws.k1_phi), dt], [flat(ws.phi_next)], device=dev)
             wp.launch(self.euler_update, n_theta, [theta, ws.k1_theta, dt], [theta], device=dev)
         self.move_patches(ws.phi_next, origin, phi)
+
+    def _rkl2_stages(self, phi, theta, origin):
+        """The s stages of RKL2 after k1 = rates(y_n); theta is updated in place, the new phi is returned
+        (in one of three stage buffers, rotated so that no stage overwrites what it reads)."""
+        ws, dev, dt, s = self.ws, self.device, self.numerics.dt, self.scalar
+        mu_t1, stages = rkl2_coefficients(self.numerics.stages)
+        bufs_phi = [ws.phi_star, ws.phi_next, ws.phi_third]
+        bufs_theta = [ws.theta_star, ws.theta_next, ws.theta_third]
+        n = phi.size
+        wp.launch(self.euler_update, n, [phi.flatten(), ws.k1_phi.flatten(), s(mu_t1 * dt)], [bufs_phi[0].flatten()], device=dev)
+        wp.launch(self.euler_update, self.N, [theta, ws.k1_theta, s(mu_t1 * dt)], [bufs_theta[0]], device=dev)
+        prev_phi, prev_theta = phi, theta  # Y_{j-2}
+        for j, (mu, nu, mu_t, gamma_t) in enumerate(stages, start=2):
+            cur_phi, cur_theta = bufs_phi[(j - 2) % 3], bufs_theta[(j - 2) % 3]  # Y_{j-1}
+            self.evaluate(cur_phi, cur_theta, origin, ws.k2_phi, ws.k2_theta)
+            out_phi = bufs_phi[(j - 1) % 3]
+            out_theta = theta if j == len(stages) + 1 else bufs_theta[(j - 1) % 3]
+            coef = [s(mu), s(nu), s(1 - mu - nu), s(mu_t * dt), s(gamma_t * dt)]
+            wp.launch(self.stage_update, n, [cur_phi.flatten(), prev_phi.flatten(), phi.flatten(), ws.k2_phi.flatten(),
+                                             ws.k1_phi.flatten()] + coef, [out_phi.flatten()], device=dev)
+            wp.launch(self.stage_update, self.N, [cur_theta, prev_theta, theta, ws.k2_theta, ws.k1_theta] + coef,
+                      [out_theta], device=dev)
+            prev_phi, prev_theta = cur_phi, cur_theta
+        return bufs_phi[len(stages) % 3]
 
     def move_patches(self, src, origin, dst):
         """Recentre every patch on its cell's periodic centre of mass, by whole nodes (src -> dst)."""
