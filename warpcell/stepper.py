@@ -72,7 +72,7 @@ class Workspace:
 
 
 class Stepper:
-    """Advances a ``State`` by whole time steps with Heun (default) or explicit Euler."""
+    """Advances a ``State`` by whole time steps with Heun (default), explicit Euler or RKL2."""
 
     def __init__(self, model: ModelParameters, numerics: Numerics, N: int, P: int, Lx: int, Ly: int, scalar, device,
                  workspace: Workspace | None = None, replicas: int = 1):
@@ -96,8 +96,8 @@ class Stepper:
         self.block = 1 if device.is_cpu else CUDA_CELL_BLOCK
 
     def use_row_loop(self, on: bool) -> None:
-        """One thread per patch row (on) or per patch node (off): same kernels, same sums per cell up to
-        the order of float atomics; fewer threads but P-fold fewer atomics on per-cell integrals."""
+        """Node kernels with one thread per patch row (on; suits the serial CPU device) or per patch node
+        (off; CUDA): the same kernels and results, up to the order of the float atomics on the lattice."""
         self.nloop = self.P if on else 1
         self.node_dim = (self.N, self.P, self.P // self.nloop)
         self._graph = None
@@ -200,7 +200,8 @@ class Stepper:
         state.time = state.step * self.numerics.dt
 
     def _capture(self, state: State):
-        for kernel in self.kernels.all() + [self.euler_update, self.heun_update, self.centre_sums, self.recentre, self.shift_patches]:
+        updates = [self.euler_update, self.heun_update, self.stage_update, self.centre_sums, self.recentre, self.shift_patches]
+        for kernel in self.kernels.all() + updates:
             kernel.module.load(self.device)
         with wp.ScopedCapture(device=self.device, force_module_load=True) as capture:
             self._launch_step(state)
