@@ -40,17 +40,16 @@ def build(scalar, terms: Terms, nine_point: bool):
     def angle_rate(
         torque: wp.array(dtype=scalar),
         omega: wp.array(dtype=scalar),
-        K: scalar,
-        J: scalar,
+        activity: wp.array2d(dtype=scalar),  # per cell (zeta, K, J)
         rate: wp.array(dtype=scalar),
     ):
         """d theta_i / dt = K tau_i + J omega_i."""
         i = wp.tid()
         d = scalar(0.0)
         if wp.static(terms.alignment):
-            d = K * torque[i]
+            d = activity[i, 1] * torque[i]
         if wp.static(terms.vorticity and terms.force):
-            d = d + J * omega[i]
+            d = d + activity[i, 2] * omega[i]
         rate[i] = d
 
     return phase_rate, angle_rate

@@ -111,7 +111,8 @@ def build(scalar, terms: Terms):
         pressure: wp.array2d(dtype=scalar),
         Qxx: wp.array2d(dtype=scalar),
         Qxy: wp.array2d(dtype=scalar),
-        zeta: scalar,
+        replica_zeta: wp.array(dtype=scalar),  # zeta of each replica (rows b Ly .. (b+1) Ly - 1)
+        Ly: int,
         sxx: wp.array2d(dtype=scalar),
         sxy: wp.array2d(dtype=scalar),
         syy: wp.array2d(dtype=scalar),
@@ -119,6 +120,7 @@ def build(scalar, terms: Terms):
         """sigma = -P I - zeta Q, per lattice site."""
         y, x = wp.tid()
         p = pressure[y, x]
+        zeta = replica_zeta[y // Ly]
         sxx[y, x] = -p - zeta * Qxx[y, x]
         sxy[y, x] = -zeta * Qxy[y, x]
         syy[y, x] = -p + zeta * Qxx[y, x]

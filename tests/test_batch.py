@@ -14,16 +14,26 @@ def _seeded(seed, device, n=5):
     return warpcell.Simulation.seeded(n, 40, 36, PARAMS, seed=seed, random_angles=True, device=device, dtype="float64")
 
 
+def _seeded_with(seed, device, n, zeta, K, J):
+    params = {**PARAMS, "zeta": zeta, "K": K, "J": J}
+    return warpcell.Simulation.seeded(n, 40, 36, params, seed=seed, random_angles=True, device=device, dtype="float64")
+
+
+# Replicas with their own seeds, cell counts and activity coefficients (same zero pattern).
+REPLICAS = [(1, 5, 0.03, 0.02, 0.05), (2, 6, -0.02, 0.01, 0.03), (3, 4, 0.05, 0.03, 0.01)]
+
+
 def test_replica_in_batch_equals_replica_alone(device):
-    seeds, sizes = (1, 2, 3), (5, 6, 4)
-    batch = warpcell.Simulation.batch([_seeded(s, device, n) for s, n in zip(seeds, sizes)])
+    sizes = [r[1] for r in REPLICAS]
+    batch = warpcell.Simulation.batch([_seeded_with(r[0], device, r[1], *r[2:]) for r in REPLICAS])
     batch.relax(2.0)
     batch.step(30)
     fields = batch.tissue_fields()["phi_sum"].reshape(3, 36, 40)
     cells = batch.cell_series()
     start = 0
-    for b, (seed, n) in enumerate(zip(seeds, sizes)):
-        alone = _seeded(seed, device, n)
+    stress = batch.tissue_fields()["sigma_xy"].reshape(3, 36, 40)
+    for b, (seed, n, zeta, K, J) in enumerate(REPLICAS):
+        alone = _seeded_with(seed, device, n, zeta, K, J)
         alone.relax(2.0)
         alone.step(30)
         part = slice(start, start + n)
@@ -32,6 +42,7 @@ def test_replica_in_batch_equals_replica_alone(device):
             np.testing.assert_array_equal(batch.theta[part], alone.theta)
             np.testing.assert_array_equal(fields[b], alone.tissue_fields()["phi_sum"])
             np.testing.assert_array_equal(cells["vx"][part], alone.cell_series()["vx"])
+            np.testing.assert_array_equal(stress[b], alone.tissue_fields()["sigma_xy"])  # per-replica zeta
         else:
             np.testing.assert_allclose(batch.cell_fields()[part], alone.cell_fields(), atol=1e-10)
             np.testing.assert_allclose(batch.theta[part], alone.theta, atol=1e-10)
@@ -40,9 +51,11 @@ def test_replica_in_batch_equals_replica_alone(device):
         assert replica.n_cells == sizes[b] and replica.step_count == batch.step_count
 
 
-def test_batch_rejects_mismatched_replicas(device):
+@pytest.mark.parametrize("other", [{"gamma": 0.03}, {"zeta": 0.0}, {"mu": 2.0}])
+def test_batch_rejects_mismatched_replicas(device, other):
+    """gamma differs, or zeta is zero in one replica only (other kernels), or mu differs: refused."""
     a = _seeded(1, device)
-    b = warpcell.Simulation.seeded(5, 40, 36, {**PARAMS, "zeta": 0.01}, seed=2, device=device, dtype="float64")
+    b = warpcell.Simulation.seeded(5, 40, 36, {**PARAMS, **other}, seed=2, device=device, dtype="float64")
     with pytest.raises(ParameterError, match="share"):
         warpcell.Simulation.batch([a, b])
 

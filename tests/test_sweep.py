@@ -144,14 +144,14 @@ def test_pack_batches_capacity_signature_order():
     runs = expand_sweep(loads_scene('[sweep]\nreplicas = 3\n"model.zeta" = [0.0, 0.01, 0.02]\n'))
     size = estimate_run_bytes(runs[0].scene)
     batches = pack_batches(runs, capacity=2 * size)
-    # the batched engine steps replicas of one scene: different zeta are never batched together
+    # zeta = 0 compiles a different kernel (no active term): never batched with zeta != 0
     for b in batches:
         assert len(b) <= 2 and len({batch_signature(r.scene) for r in b}) == 1
     assert [r.id for b in batches for r in b] == sorted((r.id for r in runs), key=[r.id for r in runs].index)
     assert sum(len(b) for b in batches) == 9
     assert all(len(b) == 1 for b in pack_batches(runs, capacity=10 * size, max_runs=1))
     big = pack_batches(runs, capacity=100 * size)
-    assert [len(b) for b in big] == [3, 3, 3]
+    assert [len(b) for b in big] == [3, 6]
     assert [len(b) for b in pack_batches(runs, capacity=1)] == [1] * 9  # too big: one per batch
 
 

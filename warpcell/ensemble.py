@@ -6,13 +6,16 @@ continues it alone."""
 from __future__ import annotations
 
 import os
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from warpcell.errors import ParameterError
 from warpcell.output import Checkpointer, TrajectoryOutput
-from warpcell.simulation import Simulation
 from warpcell.trajectory import TrajectoryWriter
+
+if TYPE_CHECKING:
+    from warpcell.simulation import Simulation
 
 
 class ReplicaView:
@@ -54,18 +57,29 @@ class EachReplica:
             callback(view)
 
 
-def _without_seed(scene: dict) -> dict:
-    return {**scene, "run": {k: v for k, v in scene["run"].items() if k != "seed"}}
+ACTIVITY = ("zeta", "K", "J")  # coefficients a replica may have of its own (``Simulation.batch``)
+
+
+def batch_key(scene: dict) -> dict:
+    """What the runs of one batch must share: the scene without its seed, device and sweep, with zeta, K and J
+    reduced to whether they are zero (replicas may differ in their values, not in the kernels they need)."""
+    key = {sec: v for sec, v in scene.items() if sec not in ("sweep",)}
+    key["run"] = {k: v for k, v in scene["run"].items() if k not in ("seed", "device")}
+    key["model"] = {k: (v != 0 if k in ACTIVITY else v) for k, v in scene["model"].items()}
+    return key
 
 
 def start_batch(scenes: list[dict], stores: list[str], *, device: str | None = None) -> Simulation:
-    """New runs that differ only in their seed, relaxed and stepped as one batch; each writes frame 0
-    and checkpoint 0 into its own store, then its frames and checkpoints on the scene's intervals."""
+    """New runs that differ only in their seed and activity coefficients (``batch_key``), relaxed and stepped
+    as one batch; each writes frame 0 and checkpoint 0 into its own store, then its frames and checkpoints
+    on the scene's intervals."""
     from warpcell.driver import params_from_scene, steps_of
+    from warpcell.simulation import Simulation
 
     first = scenes[0]
-    if any(_without_seed(s) != _without_seed(first) for s in scenes[1:]):
-        raise ParameterError("a batch holds replicas of one scene: only run.seed may differ")
+    if any(batch_key(s) != batch_key(first) for s in scenes[1:]):
+        raise ParameterError("a batch holds replicas of one scene: only run.seed and model.zeta, K, J (zero in all "
+                             "or in none) may differ")
     for store in stores:
         if os.path.exists(store) and (not os.path.isdir(store) or os.listdir(store)):
             raise ParameterError(f"{store}: exists; a batch starts new runs only")

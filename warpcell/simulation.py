@@ -7,6 +7,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Any, Callable, Mapping
 
 import numpy as np
@@ -56,6 +57,7 @@ class Simulation:
                                replicas=state.replicas)
         self.callbacks: list[tuple[int, Callable[["Simulation"], Any]]] = []
         self.replica_sizes = [state.n_cells]  # cells per replica (see ``batch``)
+        self.replica_models = [model]  # their coefficients (zeta, K, J may differ between replicas)
         self._diag_cache: tuple[int, dict] | None = None
 
     # -- construction --------------------------------------------------------------------------
@@ -74,15 +76,19 @@ class Simulation:
 
     @classmethod
     def batch(cls, sims: list["Simulation"]) -> "Simulation":
-        """Independent replicas (same lattice, patch, parameters, device and clock; own cells and seeds)
-        stepped together in the same kernel launches: their lattices are stacked along y."""
+        """Independent replicas stepped together in the same kernel launches, their lattices stacked along y.
+        They share the lattice, patch, numerics, device, clock and every coefficient but zeta, K and J,
+        which may differ where they are non-zero in all replicas or zero in all (the same kernels)."""
         first = sims[0]
+        shared = replace(first.model, zeta=0.0, K=0.0, J=0.0)
         for s in sims[1:]:
-            same = (s.model == first.model and s.numerics == first.numerics and s.state.patch == first.state.patch
+            same = (replace(s.model, zeta=0.0, K=0.0, J=0.0) == shared and s.model.terms() == first.model.terms()
+                    and s.numerics == first.numerics and s.state.patch == first.state.patch
                     and (s.state.Lx, s.state.Ly) == (first.state.Lx, first.state.Ly) and s.state.step == first.state.step
                     and s.device == first.device)
             if not same or s.state.replicas != 1:
-                raise ParameterError("replicas in a batch must share lattice, patch, parameters, device and step, and be unbatched")
+                raise ParameterError("replicas in a batch must share lattice, patch, numerics, device, step and every "
+                                     "coefficient but zeta, K, J (zero in all or in none), and be unbatched")
         placements = []
         for b, s in enumerate(sims):
             o = s.state.origin.numpy().copy()
@@ -92,17 +98,20 @@ class Simulation:
                                np.concatenate([s.state.theta.numpy() for s in sims]), first.model, first.numerics,
                                first.state.Lx, first.state.Ly, device=first.device, step=first.state.step,
                                time=first.state.time, replicas=len(sims))
+        sim.replica_models = [s.model for s in sims]
         sim.replica_sizes = [s.n_cells for s in sims]
+        per_cell = np.concatenate([np.tile([s.model.zeta, s.model.K, s.model.J], (s.n_cells, 1)) for s in sims])
+        sim.stepper.set_activity(per_cell, np.array([s.model.zeta for s in sims]))
         return sim
 
     def unbatch(self) -> list["Simulation"]:
         """One Simulation per replica, continuing from the current state (copies, on the same device)."""
         phi, origin, theta = self.state.phi.numpy(), self.state.origin.numpy(), self.state.theta.numpy()
         out, start = [], 0
-        for n in self.replica_sizes:
+        for n, model in zip(self.replica_sizes, self.replica_models):
             o = origin[start:start + n].copy()
             o[:, 2] = 0
-            out.append(Simulation.from_patches(phi[start:start + n], o, theta[start:start + n], self.model, self.numerics,
+            out.append(Simulation.from_patches(phi[start:start + n], o, theta[start:start + n], model, self.numerics,
                                                self.state.Lx, self.state.Ly, device=self.device, step=self.state.step,
                                                time=self.state.time))
             start += n

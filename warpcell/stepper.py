@@ -87,6 +87,9 @@ class Stepper:
         self.centre_sums, self.recentre, self.shift_patches = patches.build(scalar)
         self.cell_health = checks.build(scalar)
         self.ws = workspace or Workspace(N, P, Lx, self.rows, scalar, device)  # shareable: steppers of one state never overlap
+        # (zeta, K, J) per cell and zeta per replica: arrays, so that replicas of a batch may differ in them
+        self.activity = wp.array(np.tile([model.zeta, model.K, model.J], (N, 1)), dtype=scalar, device=device)
+        self.replica_zeta = wp.array(np.full(replicas, model.zeta), dtype=scalar, device=device)
         if numerics.integrator == "rkl2" and not hasattr(self.ws, "phi_third"):  # a third stage buffer
             self.ws.phi_third = wp.zeros_like(self.ws.phi_star)
             self.ws.theta_next, self.ws.theta_third = wp.zeros_like(self.ws.theta_star), wp.zeros_like(self.ws.theta_star)
@@ -94,6 +97,12 @@ class Stepper:
         self.use_row_loop(device.is_cpu)
         # Per-cell integrals: one block per cell reduced with tile_sum (a single thread per cell on CPU).
         self.block = 1 if device.is_cpu else CUDA_CELL_BLOCK
+
+    def set_activity(self, per_cell: np.ndarray, per_replica_zeta: np.ndarray) -> None:
+        """Per-cell (zeta, K, J), shape (N, 3), and per-replica zeta (for the stress): a batch of replicas
+        that differ in these coefficients (the same ones zero, so the same kernels)."""
+        self.activity.assign(np.asarray(per_cell, dtype=self.activity.numpy().dtype))
+        self.replica_zeta.assign(np.asarray(per_replica_zeta, dtype=self.activity.numpy().dtype))
 
     def use_row_loop(self, on: bool) -> None:
         """Node kernels with one thread per patch row (on; suits the serial CPU device) or per patch node
@@ -125,13 +134,13 @@ class Stepper:
         )
         if t.force or t.torque:
             # Per-cell integrals are stored, not accumulated: no zeroing needed.
-            self.launch_per_cell(k.force_and_torque, [phi, theta, origin, self.Ly, ws.pressure, ws.Qxx, ws.Qxy, s(m.zeta), s(1 / m.lambda_)],
+            self.launch_per_cell(k.force_and_torque, [phi, theta, origin, self.Ly, ws.pressure, ws.Qxx, ws.Qxy, self.activity, s(1 / m.lambda_)],
                                  [ws.force, ws.torque])
         if t.vorticity_torque:
             wp.launch(k.tissue_velocity, dim, [phi, origin, self.Ly, ws.force, s(1 / m.xi), nloop], [ws.vx, ws.vy], device=dev)
             self.launch_per_cell(k.vorticity_torque, [phi, origin, self.Ly, ws.vx, ws.vy], [ws.omega])
         wp.launch(k.phase_rate, dim, [phi, ws.dF, ws.force, s(1 / m.xi), nloop], [k_phi], device=dev)
-        wp.launch(k.angle_rate, self.N, [ws.torque, ws.omega, s(m.K), s(m.J)], [k_theta], device=dev)
+        wp.launch(k.angle_rate, self.N, [ws.torque, ws.omega, self.activity], [k_theta], device=dev)
 
     # -- time steps ------------------------------------------------------------------------------
     def _launch_step(self, state: State):
@@ -215,7 +224,7 @@ class Stepper:
         wp.launch(
             self.diagnostic_kernels.tissue_stress,
             (self.rows, self.Lx),
-            [ws.pressure, ws.Qxx, ws.Qxy, self.scalar(self.model.zeta)],
+            [ws.pressure, ws.Qxx, ws.Qxy, self.replica_zeta, self.Ly],
             [ws.sxx, ws.sxy, ws.syy],
             device=self.device,
         )

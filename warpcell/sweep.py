@@ -19,8 +19,8 @@ same sweep again skips complete runs, resumes partial ones and starts the rest
 (``docs/SWEEPS.md``).
 
 ``run_batch`` is the one place that executes runs. A batch of new runs is stepped together in
-the same kernel launches (``warpcell.ensemble.start_batch``: replicas of one scene, differing in
-their seed); runs to resume, and batches of one, run one after the other.
+the same kernel launches (``warpcell.ensemble.start_batch``: runs of one scene that differ in their
+seed and in zeta, K, J); runs to resume, and batches of one, run one after the other.
 :func:`pack_batches` groups only runs that the batched engine can step together. This module imports Warp only when a run runs.
 """
 
@@ -159,13 +159,12 @@ def estimate_run_bytes(scene: dict) -> int:
     return n * (6 * p * p * item + 64) + nodes * 10 * item
 
 
-def batch_signature(scene: dict) -> tuple:
-    """What runs must share to be stepped together by the batched engine (``warpcell.ensemble``):
-    everything but the seed. (Per-replica coefficients would only need the same zero/non-zero
-    pattern, ``kernels/terms.py``; the engine does not take them yet.)"""
-    return tuple(sorted((sec, tuple(sorted(v.items()))) for sec, v in scene.items()
-                        if isinstance(v, dict) and sec not in ("run", "sweep"))) + (
-        tuple(sorted((k, v) for k, v in scene["run"].items() if k not in ("seed", "device"))),)
+def batch_signature(scene: dict) -> str:
+    """What runs must share to be stepped together by the batched engine: ``warpcell.ensemble.batch_key``
+    (everything but the seed, and zeta, K, J only as zero or non-zero), as a hashable string."""
+    from warpcell.ensemble import batch_key
+
+    return json.dumps(batch_key(scene), sort_keys=True)
 
 
 def pack_batches(runs: Iterable[Run], capacity: int, max_runs: int | None = None) -> list[list[Run]]:
