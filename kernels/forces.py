@@ -24,7 +24,7 @@ def build(scalar, terms: Terms, nine_point: bool):
         pressure: wp.array2d(dtype=scalar),
         Qxx: wp.array2d(dtype=scalar),
         Qxy: wp.array2d(dtype=scalar),
-        activity: wp.array2d(dtype=scalar),  # per cell (zeta, K, J): replicas of a batch may differ
+        coefficients: wp.array2d(dtype=scalar),  # per cell, see warpcell.stepper.cell_coefficients
         inv_lambda: scalar,
         block: int,
         force: wp.array2d(dtype=scalar),
@@ -38,7 +38,7 @@ def build(scalar, terms: Terms, nine_point: bool):
         Lx = pressure.shape[1]
         c2 = wp.cos(scalar(2.0) * theta[i])
         s2 = wp.sin(scalar(2.0) * theta[i])
-        zeta = activity[i, 0]
+        zeta = coefficients[i, 0]
         fx = scalar(0.0)
         fy = scalar(0.0)
         tq = scalar(0.0)

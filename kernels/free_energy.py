@@ -21,8 +21,7 @@ def build(scalar, terms: Terms, nine_point: bool):
         area: wp.array(dtype=scalar),
         sum_phi2: wp.array2d(dtype=scalar),
         nloop: int,
-        ch_bulk: scalar,  # 8 gamma / lambda
-        ch_grad: scalar,  # 2 gamma lambda
+        coefficients: wp.array2d(dtype=scalar),  # per cell; columns 3, 4: 8 gamma / lambda, 2 gamma lambda
         area_coef: scalar,  # 4 mu / A0
         inv_A0: scalar,
         rep_coef: scalar,  # 2 kappa / lambda
@@ -32,6 +31,8 @@ def build(scalar, terms: Terms, nine_point: bool):
         i, r, t = wp.tid()
         Lx = sum_phi2.shape[1]
         y = origin[i, 2] + wrap_once(origin[i, 1] + r, Ly)
+        ch_bulk = coefficients[i, 3]
+        ch_grad = coefficients[i, 4]
         area_term = scalar(0.0)
         if wp.static(terms.area):
             area_term = area_coef * (scalar(1.0) - area[i] * inv_A0)

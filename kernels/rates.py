@@ -40,16 +40,16 @@ def build(scalar, terms: Terms, nine_point: bool):
     def angle_rate(
         torque: wp.array(dtype=scalar),
         omega: wp.array(dtype=scalar),
-        activity: wp.array2d(dtype=scalar),  # per cell (zeta, K, J)
+        coefficients: wp.array2d(dtype=scalar),  # per cell (zeta, K, J, ...)
         rate: wp.array(dtype=scalar),
     ):
         """d theta_i / dt = K tau_i + J omega_i."""
         i = wp.tid()
         d = scalar(0.0)
         if wp.static(terms.alignment):
-            d = activity[i, 1] * torque[i]
+            d = coefficients[i, 1] * torque[i]
         if wp.static(terms.vorticity and terms.force):
-            d = d + activity[i, 2] * omega[i]
+            d = d + coefficients[i, 2] * omega[i]
         rate[i] = d
 
     return phase_rate, angle_rate

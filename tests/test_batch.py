@@ -14,13 +14,13 @@ def _seeded(seed, device, n=5):
     return warpcell.Simulation.seeded(n, 40, 36, PARAMS, seed=seed, random_angles=True, device=device, dtype="float64")
 
 
-def _seeded_with(seed, device, n, zeta, K, J):
-    params = {**PARAMS, "zeta": zeta, "K": K, "J": J}
+def _seeded_with(seed, device, n, zeta, K, J, gamma):
+    params = {**PARAMS, "zeta": zeta, "K": K, "J": J, "gamma": gamma}
     return warpcell.Simulation.seeded(n, 40, 36, params, seed=seed, random_angles=True, device=device, dtype="float64")
 
 
-# Replicas with their own seeds, cell counts and activity coefficients (same zero pattern).
-REPLICAS = [(1, 5, 0.03, 0.02, 0.05), (2, 6, -0.02, 0.01, 0.03), (3, 4, 0.05, 0.03, 0.01)]
+# Replicas with their own seeds, cell counts and zeta, K, J, gamma (same zero pattern).
+REPLICAS = [(1, 5, 0.03, 0.02, 0.05, 0.05), (2, 6, -0.02, 0.01, 0.03, 0.08), (3, 4, 0.05, 0.03, 0.01, 0.03)]
 
 
 def test_replica_in_batch_equals_replica_alone(device):
@@ -32,8 +32,8 @@ def test_replica_in_batch_equals_replica_alone(device):
     cells = batch.cell_series()
     start = 0
     stress = batch.tissue_fields()["sigma_xy"].reshape(3, 36, 40)
-    for b, (seed, n, zeta, K, J) in enumerate(REPLICAS):
-        alone = _seeded_with(seed, device, n, zeta, K, J)
+    for b, (seed, n, zeta, K, J, gamma) in enumerate(REPLICAS):
+        alone = _seeded_with(seed, device, n, zeta, K, J, gamma)
         alone.relax(2.0)
         alone.step(30)
         part = slice(start, start + n)
@@ -51,9 +51,9 @@ def test_replica_in_batch_equals_replica_alone(device):
         assert replica.n_cells == sizes[b] and replica.step_count == batch.step_count
 
 
-@pytest.mark.parametrize("other", [{"gamma": 0.03}, {"zeta": 0.0}, {"mu": 2.0}])
+@pytest.mark.parametrize("other", [{"kappa": 0.1}, {"zeta": 0.0}, {"mu": 2.0}, {"gamma": 0.0}])
 def test_batch_rejects_mismatched_replicas(device, other):
-    """gamma differs, or zeta is zero in one replica only (other kernels), or mu differs: refused."""
+    """kappa or mu differs, or zeta or gamma is zero in one replica only (other kernels): refused."""
     a = _seeded(1, device)
     b = warpcell.Simulation.seeded(5, 40, 36, {**PARAMS, **other}, seed=2, device=device, dtype="float64")
     with pytest.raises(ParameterError, match="share"):

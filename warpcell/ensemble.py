@@ -57,20 +57,20 @@ class EachReplica:
             callback(view)
 
 
-ACTIVITY = ("zeta", "K", "J")  # coefficients a replica may have of its own (``Simulation.batch``)
+OWN = ("zeta", "K", "J", "gamma")  # coefficients a replica may have of its own (``Simulation.batch``)
 
 
 def batch_key(scene: dict) -> dict:
-    """What the runs of one batch must share: the scene without its seed, device and sweep, with zeta, K and J
-    reduced to whether they are zero (replicas may differ in their values, not in the kernels they need)."""
+    """What the runs of one batch must share: the scene without its seed, device and sweep, with zeta, K, J and
+    gamma reduced to whether they are zero (replicas may differ in their values, not in the kernels they need)."""
     key = {sec: v for sec, v in scene.items() if sec not in ("sweep",)}
     key["run"] = {k: v for k, v in scene["run"].items() if k not in ("seed", "device")}
-    key["model"] = {k: (v != 0 if k in ACTIVITY else v) for k, v in scene["model"].items()}
+    key["model"] = {k: (v != 0 if k in OWN else v) for k, v in scene["model"].items()}
     return key
 
 
 def start_batch(scenes: list[dict], stores: list[str], *, device: str | None = None) -> Simulation:
-    """New runs that differ only in their seed and activity coefficients (``batch_key``), relaxed and stepped
+    """New runs that differ only in their seed and in zeta, K, J, gamma (``batch_key``), relaxed and stepped
     as one batch; each writes frame 0 and checkpoint 0 into its own store, then its frames and checkpoints
     on the scene's intervals."""
     from warpcell.driver import params_from_scene, steps_of
@@ -78,8 +78,8 @@ def start_batch(scenes: list[dict], stores: list[str], *, device: str | None = N
 
     first = scenes[0]
     if any(batch_key(s) != batch_key(first) for s in scenes[1:]):
-        raise ParameterError("a batch holds replicas of one scene: only run.seed and model.zeta, K, J (zero in all "
-                             "or in none) may differ")
+        raise ParameterError("a batch holds replicas of one scene: only run.seed and model.zeta, K, J, gamma (zero in "
+                             "all or in none) may differ")
     for store in stores:
         if os.path.exists(store) and (not os.path.isdir(store) or os.listdir(store)):
             raise ParameterError(f"{store}: exists; a batch starts new runs only")

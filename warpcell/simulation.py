@@ -77,18 +77,21 @@ class Simulation:
     @classmethod
     def batch(cls, sims: list["Simulation"]) -> "Simulation":
         """Independent replicas stepped together in the same kernel launches, their lattices stacked along y.
-        They share the lattice, patch, numerics, device, clock and every coefficient but zeta, K and J,
+        They share the lattice, patch, numerics, device, clock and every coefficient but zeta, K, J and gamma,
         which may differ where they are non-zero in all replicas or zero in all (the same kernels)."""
         first = sims[0]
-        shared = replace(first.model, zeta=0.0, K=0.0, J=0.0)
+
+        def shared(model):
+            return replace(model, zeta=0.0, K=0.0, J=0.0, gamma=0.0)
+
         for s in sims[1:]:
-            same = (replace(s.model, zeta=0.0, K=0.0, J=0.0) == shared and s.model.terms() == first.model.terms()
+            same = (shared(s.model) == shared(first.model) and s.model.terms() == first.model.terms()
                     and s.numerics == first.numerics and s.state.patch == first.state.patch
                     and (s.state.Lx, s.state.Ly) == (first.state.Lx, first.state.Ly) and s.state.step == first.state.step
                     and s.device == first.device)
             if not same or s.state.replicas != 1:
                 raise ParameterError("replicas in a batch must share lattice, patch, numerics, device, step and every "
-                                     "coefficient but zeta, K, J (zero in all or in none), and be unbatched")
+                                     "coefficient but zeta, K, J, gamma (zero in all or in none), and be unbatched")
         placements = []
         for b, s in enumerate(sims):
             o = s.state.origin.numpy().copy()
@@ -100,8 +103,7 @@ class Simulation:
                                time=first.state.time, replicas=len(sims))
         sim.replica_models = [s.model for s in sims]
         sim.replica_sizes = [s.n_cells for s in sims]
-        per_cell = np.concatenate([np.tile([s.model.zeta, s.model.K, s.model.J], (s.n_cells, 1)) for s in sims])
-        sim.stepper.set_activity(per_cell, np.array([s.model.zeta for s in sims]))
+        sim.stepper.set_replica_models(sim.replica_models, sim.replica_sizes)
         return sim
 
     def unbatch(self) -> list["Simulation"]:
@@ -184,6 +186,7 @@ class Simulation:
         passive = Stepper(self.model.passive(), self.numerics, self.state.n_cells, self.state.patch,
                           self.state.Lx, self.state.Ly, self.scalar, self.device, workspace=self.stepper.ws,
                           replicas=self.state.replicas)
+        passive.set_replica_models([m.passive() for m in self.replica_models], self.replica_sizes)
         self._advance(passive, steps, passive.model)
         self.state.step, self.state.time = 0, 0.0
         self._diag_cache = None

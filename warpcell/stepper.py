@@ -17,6 +17,12 @@ from warpcell.state import State
 CUDA_CELL_BLOCK = 256  # threads per cell for the kernels that integrate over a patch
 
 
+def cell_coefficients(model: ModelParameters) -> list[float]:
+    """The coefficients a replica of a batch may have of its own, as kernels read them per cell:
+    (zeta, K, J, 8 gamma / lambda, 2 gamma lambda)."""
+    return [model.zeta, model.K, model.J, 8 * model.gamma / model.lambda_, 2 * model.gamma * model.lambda_]
+
+
 def rkl2_coefficients(s: int):
     """Runge-Kutta-Legendre (2nd order) super-time-step of s stages (Meyer, Balsara & Aslam 2014):
     mu~_1 and, for j = 2..s, (mu_j, nu_j, mu~_j, gamma~_j). Stable for diffusion up to
@@ -87,8 +93,8 @@ class Stepper:
         self.centre_sums, self.recentre, self.shift_patches = patches.build(scalar)
         self.cell_health = checks.build(scalar)
         self.ws = workspace or Workspace(N, P, Lx, self.rows, scalar, device)  # shareable: steppers of one state never overlap
-        # (zeta, K, J) per cell and zeta per replica: arrays, so that replicas of a batch may differ in them
-        self.activity = wp.array(np.tile([model.zeta, model.K, model.J], (N, 1)), dtype=scalar, device=device)
+        # per-cell coefficients and zeta per replica: arrays, so that replicas of a batch may differ in them
+        self.coefficients = wp.array(np.tile(cell_coefficients(model), (N, 1)), dtype=scalar, device=device)
         self.replica_zeta = wp.array(np.full(replicas, model.zeta), dtype=scalar, device=device)
         if numerics.integrator == "rkl2" and not hasattr(self.ws, "phi_third"):  # a third stage buffer
             self.ws.phi_third = wp.zeros_like(self.ws.phi_star)
@@ -98,11 +104,13 @@ class Stepper:
         # Per-cell integrals: one block per cell reduced with tile_sum (a single thread per cell on CPU).
         self.block = 1 if device.is_cpu else CUDA_CELL_BLOCK
 
-    def set_activity(self, per_cell: np.ndarray, per_replica_zeta: np.ndarray) -> None:
-        """Per-cell (zeta, K, J), shape (N, 3), and per-replica zeta (for the stress): a batch of replicas
-        that differ in these coefficients (the same ones zero, so the same kernels)."""
-        self.activity.assign(np.asarray(per_cell, dtype=self.activity.numpy().dtype))
-        self.replica_zeta.assign(np.asarray(per_replica_zeta, dtype=self.activity.numpy().dtype))
+    def set_replica_models(self, models: list[ModelParameters], sizes: list[int]) -> None:
+        """Each replica's own zeta, K, J, gamma (``cell_coefficients``) for its ``sizes[b]`` cells, and its
+        zeta for the stress: a batch of replicas that differ in them (the same ones zero: the same kernels)."""
+        dtype = self.coefficients.numpy().dtype
+        per_cell = np.concatenate([np.tile(cell_coefficients(m), (n, 1)) for m, n in zip(models, sizes)])
+        self.coefficients.assign(per_cell.astype(dtype))
+        self.replica_zeta.assign(np.array([m.zeta for m in models], dtype=dtype))
 
     def use_row_loop(self, on: bool) -> None:
         """Node kernels with one thread per patch row (on; suits the serial CPU device) or per patch node
@@ -127,20 +135,20 @@ class Stepper:
         wp.launch(
             k.free_energy,
             dim,
-            [phi, origin, self.Ly, ws.area, ws.sum_phi2, nloop, s(8 * m.gamma / m.lambda_), s(2 * m.gamma * m.lambda_),
+            [phi, origin, self.Ly, ws.area, ws.sum_phi2, nloop, self.coefficients,
              s(4 * m.mu / m.A0), s(1 / m.A0), s(2 * m.kappa / m.lambda_)],
             [ws.dF, ws.pressure],
             device=dev,
         )
         if t.force or t.torque:
             # Per-cell integrals are stored, not accumulated: no zeroing needed.
-            self.launch_per_cell(k.force_and_torque, [phi, theta, origin, self.Ly, ws.pressure, ws.Qxx, ws.Qxy, self.activity, s(1 / m.lambda_)],
+            self.launch_per_cell(k.force_and_torque, [phi, theta, origin, self.Ly, ws.pressure, ws.Qxx, ws.Qxy, self.coefficients, s(1 / m.lambda_)],
                                  [ws.force, ws.torque])
         if t.vorticity_torque:
             wp.launch(k.tissue_velocity, dim, [phi, origin, self.Ly, ws.force, s(1 / m.xi), nloop], [ws.vx, ws.vy], device=dev)
             self.launch_per_cell(k.vorticity_torque, [phi, origin, self.Ly, ws.vx, ws.vy], [ws.omega])
         wp.launch(k.phase_rate, dim, [phi, ws.dF, ws.force, s(1 / m.xi), nloop], [k_phi], device=dev)
-        wp.launch(k.angle_rate, self.N, [ws.torque, ws.omega, self.activity], [k_theta], device=dev)
+        wp.launch(k.angle_rate, self.N, [ws.torque, ws.omega, self.coefficients], [k_theta], device=dev)
 
     # -- time steps ------------------------------------------------------------------------------
     def _launch_step(self, state: State):
