@@ -7,7 +7,7 @@ import functools
 import warp as wp
 
 from . import stencil
-from .stencil import wrap_once
+from .stencil import cell_and_lane, patch_node, wrap_once
 from .terms import Terms
 
 
@@ -31,9 +31,7 @@ def build(scalar, terms: Terms, nine_point: bool):
         torque: wp.array(dtype=scalar),
     ):
         """F_i = sum P grad phi_i + zeta Q . grad phi_i;  tau_i = (1/lambda) sum phi_i Q_i ^ Q (one block per cell)."""
-        tid = wp.tid()
-        i = tid // block
-        lane = tid - i * block
+        i, lane = cell_and_lane(wp.tid(), block)
         P = phi.shape[1]
         Lx = pressure.shape[1]
         c2 = wp.cos(scalar(2.0) * theta[i])
@@ -43,8 +41,7 @@ def build(scalar, terms: Terms, nine_point: bool):
         fy = scalar(0.0)
         tq = scalar(0.0)
         for j in range(lane, P * P, block):
-            r = j // P
-            c = j - r * P
+            r, c = patch_node(j, P)
             y = origin[i, 2] + wrap_once(origin[i, 1] + r, Ly)
             x = wrap_once(origin[i, 0] + c, Lx)
             if wp.static(terms.force):
@@ -82,15 +79,12 @@ def build(scalar, terms: Terms, nine_point: bool):
         omega: wp.array(dtype=scalar),
     ):
         """omega_i = sum (v_x d_y phi_i - v_y d_x phi_i): the tissue vorticity seen by cell i (one block per cell)."""
-        tid = wp.tid()
-        i = tid // block
-        lane = tid - i * block
+        i, lane = cell_and_lane(wp.tid(), block)
         P = phi.shape[1]
         Lx = vx.shape[1]
         w = scalar(0.0)
         for j in range(lane, P * P, block):
-            r = j // P
-            c = j - r * P
+            r, c = patch_node(j, P)
             y = origin[i, 2] + wrap_once(origin[i, 1] + r, Ly)
             x = wrap_once(origin[i, 0] + c, Lx)
             g = gradient(phi, i, r, c)

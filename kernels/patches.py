@@ -4,7 +4,7 @@ import functools
 
 import warp as wp
 
-from .stencil import wrap, wrap_once
+from .stencil import cell_and_lane, patch_node, wrap, wrap_once
 
 
 @functools.cache
@@ -19,9 +19,7 @@ def build(scalar):
         sums: wp.array2d(dtype=scalar),
     ):
         """Per cell: sum phi cos/sin(2 pi x / Lx) and cos/sin(2 pi y / Ly), for the periodic mean (one block per cell)."""
-        tid = wp.tid()
-        i = tid // block
-        lane = tid - i * block
+        i, lane = cell_and_lane(wp.tid(), block)
         P = phi.shape[1]
         two_pi = scalar(6.283185307179586)
         scx = scalar(0.0)
@@ -29,8 +27,7 @@ def build(scalar):
         scy = scalar(0.0)
         ssy = scalar(0.0)
         for j in range(lane, P * P, block):
-            r = j // P
-            c = j - r * P
+            r, c = patch_node(j, P)
             p = phi[i, r, c]
             ax = two_pi * scalar(wrap_once(origin[i, 0] + c, Lx)) / scalar(Lx)
             ay = two_pi * scalar(wrap_once(origin[i, 1] + r, Ly)) / scalar(Ly)

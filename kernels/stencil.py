@@ -22,6 +22,20 @@ def wrap(x: int, n: int) -> int:
     return r
 
 
+@wp.func
+def cell_and_lane(tid: int, block: int):
+    """Block-per-cell launches (``dim = N * block``): the cell this thread serves and its lane in the block."""
+    i = tid // block
+    return i, tid - i * block
+
+
+@wp.func
+def patch_node(j: int, P: int):
+    """Row and column of the j-th node of a P x P patch (row-major): lanes stride over j."""
+    r = j // P
+    return r, j - r * P
+
+
 @functools.cache
 def build(scalar, nine_point: bool):
     """Patch accessors and stencils for one scalar type; 5-point (default) or 9-point isotropic."""

@@ -12,7 +12,7 @@ import functools
 
 import warp as wp
 
-from .stencil import wrap_once
+from .stencil import cell_and_lane, patch_node, wrap_once
 from .terms import Terms
 
 
@@ -32,17 +32,14 @@ def build(scalar, terms: Terms):
         area: wp.array(dtype=scalar),
     ):
         """A_i = sum phi_i^2 and the tissue sums sum(phi^2), Q (and sum(phi) for output)."""
-        tid = wp.tid()
-        i = tid // block
-        lane = tid - i * block
+        i, lane = cell_and_lane(wp.tid(), block)
         P = phi.shape[1]
         Lx = sum_phi2.shape[1]
         c2 = wp.cos(scalar(2.0) * theta[i])
         s2 = wp.sin(scalar(2.0) * theta[i])
         a = scalar(0.0)
         for j in range(lane, P * P, block):
-            r = j // P
-            c = j - r * P
+            r, c = patch_node(j, P)
             p = phi[i, r, c]
             y = origin[i, 2] + wrap_once(origin[i, 1] + r, Ly)
             x = wrap_once(origin[i, 0] + c, Lx)
