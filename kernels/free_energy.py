@@ -6,14 +6,14 @@ import warp as wp
 
 from . import stencil
 from .stencil import wrap_once
-from .terms import Terms
+from .terms import Terms, module_options
 
 
 @functools.cache
-def build(scalar, terms: Terms, nine_point: bool):
+def build(scalar, terms: Terms, nine_point: bool, deterministic: bool = False):
     _, laplacian, _, _ = stencil.build(scalar, nine_point)
 
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options=module_options(deterministic))
     def free_energy(
         phi: wp.array3d(dtype=scalar),
         origin: wp.array2d(dtype=wp.int32),

@@ -36,3 +36,12 @@ class Terms:
     def vorticity_torque(self) -> bool:
         """The tissue velocity and omega are computed: J != 0 with moving cells, or for output."""
         return (self.vorticity and self.force) or self.diagnostics
+
+
+def module_options(deterministic: bool) -> dict:
+    """Warp module options of a kernel build: in deterministic mode Warp rewrites the float atomics
+    on the lattice into a sort-and-reduce, so CUDA sums come out in the same order every run."""
+    import warp as wp
+
+    mode = wp.DeterministicMode.RUN_TO_RUN if deterministic else wp.DeterministicMode.NOT_GUARANTEED
+    return {"deterministic": mode}

@@ -13,12 +13,14 @@ import functools
 import warp as wp
 
 from .stencil import cell_and_lane, patch_node, wrap_once
-from .terms import Terms
+from .terms import Terms, module_options
 
 
 @functools.cache
-def build(scalar, terms: Terms):
-    @wp.kernel(module="unique")
+def build(scalar, terms: Terms, deterministic: bool = False):
+    options = module_options(deterministic)
+
+    @wp.kernel(module="unique", module_options=options)
     def tissue_sums(
         phi: wp.array3d(dtype=scalar),
         theta: wp.array(dtype=scalar),
@@ -54,7 +56,7 @@ def build(scalar, terms: Terms):
         if lane == 0:
             area[i] = total[0]
 
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options=options)
     def clear_tissue(
         sum_phi2: wp.array2d(dtype=scalar),
         sum_phi: wp.array2d(dtype=scalar),
@@ -79,7 +81,7 @@ def build(scalar, terms: Terms):
             vx[y, x] = zero
             vy[y, x] = zero
 
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options=options)
     def tissue_velocity(
         phi: wp.array3d(dtype=scalar),
         origin: wp.array2d(dtype=wp.int32),
@@ -103,7 +105,7 @@ def build(scalar, terms: Terms):
             wp.atomic_add(vx, y, x, p * ux)
             wp.atomic_add(vy, y, x, p * uy)
 
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options=options)
     def tissue_stress(
         pressure: wp.array2d(dtype=scalar),
         Qxx: wp.array2d(dtype=scalar),

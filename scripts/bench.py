@@ -45,9 +45,28 @@ def min_bytes_per_step(N, P, L, itemsize, evaluations) -> float:
     return evaluations * itemsize * (2 * N * P * P + 2 * 6 * L * L)
 
 
-def bench(n_cells: int, device: str, steps: int, precision: str, integrator: str, row_loop: bool | None = None):
+def kernel_profile(sim, steps: int = 5) -> None:
+    """GPU time per kernel over a few steps launched one by one (no graph), largest first."""
+    wp.synchronize_device(sim.device)
+    with wp.ScopedTimer("profile", cuda_filter=wp.TIMING_KERNEL, report_func=lambda *a: None, print=False) as timer:
+        for _ in range(steps):
+            sim.stepper._launch_step(sim.state)
+        wp.synchronize_device(sim.device)
+    totals = {}
+    for r in timer.timing_results:
+        name = r.name.split("build__locals__")[-1].split("build_updates__locals__")[-1]
+        n, t = totals.get(name, (0, 0.0))
+        totals[name] = (n + 1, t + r.elapsed)
+    whole = sum(t for _, t in totals.values())
+    print(f"  per step: {len(timer.timing_results) / steps:.0f} launches, {whole / steps * 1e3:.1f} us of kernel time")
+    for name, (n, t) in sorted(totals.items(), key=lambda kv: -kv[1][1]):
+        print(f"    {name:40s} {n // steps:3d}/step {t / steps * 1e3:9.1f} us/step")
+
+
+def bench(n_cells: int, device: str, steps: int, precision: str, integrator: str, row_loop: bool | None = None,
+          deterministic: bool = False, profile: bool = False):
     L = int(round(400 * math.sqrt(n_cells / 896)))
-    params = {**PAPER, "precision": precision, "integrator": integrator}
+    params = {**PAPER, "precision": precision, "integrator": integrator, "deterministic": deterministic}
     sim = warpcell.Simulation.seeded(n_cells, L, L, params, seed=1, device=device)
     if row_loop is not None:
         sim.stepper.use_row_loop(row_loop)
@@ -58,18 +77,21 @@ def bench(n_cells: int, device: str, steps: int, precision: str, integrator: str
     sim.step(steps)
     wp.synchronize_device(sim.device)
     elapsed = time.perf_counter() - t
+    if profile and sim.device.is_cuda:
+        kernel_profile(sim)
     P = sim.state.patch
     evals = 2 if integrator == "heun" else 1
     sps = steps / elapsed
     nbytes = min_bytes_per_step(n_cells, P, L, 4 if precision == "float32" else 8, evals)
     return dict(cells=n_cells, L=L, P=P, device=str(sim.device), precision=precision, integrator=integrator,
-                row_loop=sim.stepper.nloop > 1,
+                row_loop=sim.stepper.nloop > 1, deterministic=deterministic,
                 steps=steps, seconds=elapsed, steps_per_s=sps, evals_per_s=sps * evals,
                 node_evals_per_s=sps * evals * n_cells * P * P, min_GB_per_step=nbytes / 1e9,
                 achieved_GBps=nbytes * sps / 1e9, time_units_per_s=sps * sim.numerics.dt)
 
 
 def bench_replicas(n_replicas: int, device: str, steps: int, precision: str, integrator: str):
+    steps = max(10, steps // 4)  # a batch of 100 paper scenes is slow per step
     """Replica-steps/s of the 896-cell paper scene: n_replicas batched in the same launches vs one alone."""
     params = {**PAPER, "precision": precision, "integrator": integrator}
     rates = {}
@@ -97,6 +119,9 @@ def main(argv=None):
     ap.add_argument("--csv", default=None)
     ap.add_argument("--replicas", type=int, default=0,
                     help="also compare this many batched paper-scene replicas with one run alone")
+    ap.add_argument("--deterministic", choices=["off", "on", "both"], default="off",
+                    help="numerics.deterministic: fixed-order lattice sums on CUDA")
+    ap.add_argument("--profile", action="store_true", help="also print GPU time per kernel")
     ap.add_argument("--row-loop", choices=["auto", "on", "off", "both"], default="auto",
                     help="one thread per patch row or per node (auto: rows on CPU, nodes on CUDA)")
     args = ap.parse_args(argv)
@@ -105,12 +130,13 @@ def main(argv=None):
     print(f"warp {wp.__version__}, device {dev} ({dev.name}), copy bandwidth {bw / 1e9:.0f} GB/s", flush=True)
     rows = []
     modes = {"auto": [None], "on": [True], "off": [False], "both": [False, True]}[args.row_loop]
+    determinism = {"off": [False], "on": [True], "both": [False, True]}[args.deterministic]
     for n in args.cells:
-        for mode in modes:
-            r = bench(n, args.device, args.steps, args.precision, args.integrator, mode)
+        for mode, det in [(m, d) for m in modes for d in determinism]:
+            r = bench(n, args.device, args.steps, args.precision, args.integrator, mode, det, args.profile)
             r["roofline_fraction"] = r["achieved_GBps"] * 1e9 / bw
             rows.append(r)
-            print(f"N={r['cells']:>8} L={r['L']:>6} P={r['P']} rows={int(r['row_loop'])} steps/s={r['steps_per_s']:10.1f} "
+            print(f"N={r['cells']:>8} L={r['L']:>6} P={r['P']} rows={int(r['row_loop'])} det={int(r['deterministic'])} steps/s={r['steps_per_s']:10.1f} "
                   f"node-evals/s={r['node_evals_per_s']:.3e} GB/s={r['achieved_GBps']:8.1f} "
                   f"({100 * r['roofline_fraction']:.1f}% of copy) time-units/s={r['time_units_per_s']:.1f}", flush=True)
     if args.replicas:

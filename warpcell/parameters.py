@@ -92,6 +92,7 @@ class Numerics:
     phi_min: float = -0.5
     phi_max: float = 1.5
     edge_max: float = 0.01  # largest |phi| allowed on the patch edge
+    deterministic: bool = False  # CUDA: lattice sums in a fixed order (bit-exact reruns and restarts), at a cost
 
     def __post_init__(self):
         _check("dt", self.dt, _real("dt", self.dt) > 0, "> 0")
@@ -111,6 +112,7 @@ class Numerics:
         _check("phi_min", self.phi_min, _real("phi_min", self.phi_min) < 0, "< 0")
         _check("phi_max", self.phi_max, _real("phi_max", self.phi_max) > 1, "> 1")
         _check("edge_max", self.edge_max, 0 < _real("edge_max", self.edge_max) < 1, "in (0, 1)")
+        _check("deterministic", self.deterministic, isinstance(self.deterministic, bool), "true or false")
 
     def patch_size(self, model: ModelParameters) -> int:
         """The patch side: given, or 2 ceil(R + 3 lambda) + 1, so a round cell's tail at the edge is ~e^-6."""

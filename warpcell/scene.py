@@ -108,6 +108,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "stages": Key("int", 5, "an integer >= 2 (stages of rkl2)", _ge(2)),
         "precision": Key("str", "float32", "one of 'float32', 'float64'", choices=("float32", "float64")),
         "stencil": Key("str", "5pt", "one of '5pt', '9pt'", choices=("5pt", "9pt")),
+        "deterministic": Key("bool", False, "true or false (CUDA: bit-exact reruns and restarts, slower)"),
     },
     "run": {
         "t_relax": Key("float", 200.0, "a number >= 0", _ge(0)),

@@ -15,6 +15,7 @@ from warpcell.state import State
 
 
 CUDA_CELL_BLOCK = 256  # threads per cell for the kernels that integrate over a patch
+GRAPH_STEPS = 10  # steps recorded in one CUDA graph: one graph launch per 10 steps, not per step
 
 
 def cell_coefficients(model: ModelParameters) -> list[float]:
@@ -40,10 +41,10 @@ def rkl2_coefficients(s: int):
 class _Kernels:
     """One specialised build of every stage for a term set, stencil and scalar type."""
 
-    def __init__(self, scalar, terms, nine_point: bool):
+    def __init__(self, scalar, terms, nine_point: bool, deterministic: bool):
         self.terms = terms
-        self.clear_tissue, self.tissue_sums, self.tissue_velocity, self.tissue_stress = tissue.build(scalar, terms)
-        self.free_energy = free_energy.build(scalar, terms, nine_point)
+        self.clear_tissue, self.tissue_sums, self.tissue_velocity, self.tissue_stress = tissue.build(scalar, terms, deterministic)
+        self.free_energy = free_energy.build(scalar, terms, nine_point, deterministic)
         self.force_and_torque, self.vorticity_torque = forces.build(scalar, terms, nine_point)
         self.phase_rate, self.angle_rate = rates.build(scalar, terms, nine_point)
 
@@ -87,8 +88,8 @@ class Stepper:
         self.rows = replicas * Ly  # replicas of one lattice are stacked along y; cells carry their row offset
         self.scalar, self.device = scalar, device
         nine = numerics.stencil == "9pt"
-        self.kernels = _Kernels(scalar, model.terms(), nine)
-        self.diagnostic_kernels = _Kernels(scalar, model.terms(diagnostics=True), nine)
+        self.kernels = _Kernels(scalar, model.terms(), nine, numerics.deterministic)
+        self.diagnostic_kernels = _Kernels(scalar, model.terms(diagnostics=True), nine, numerics.deterministic)
         self.euler_update, self.heun_update, self.stage_update = rates.build_updates(scalar)
         self.centre_sums, self.recentre, self.shift_patches = patches.build(scalar)
         self.cell_health = checks.build(scalar)
@@ -117,7 +118,7 @@ class Stepper:
         (off; CUDA): the same kernels and results, up to the order of the float atomics on the lattice."""
         self.nloop = self.P if on else 1
         self.node_dim = (self.N, self.P, self.P // self.nloop)
-        self._graph = None
+        self._graphs = {}  # steps per graph -> CUDA graph, for self._graph_state
         self._graph_state = None
 
     def launch_per_cell(self, kernel, inputs, outputs):
@@ -204,25 +205,32 @@ class Stepper:
         wp.launch(self.shift_patches, self.node_dim, [src, ws.shift, self.nloop], [dst], device=dev)
 
     def step(self, state: State, n: int = 1):
-        """Advance ``state`` by n full steps (a CUDA graph replay per step on the GPU)."""
+        """Advance ``state`` by n full steps (on the GPU: replays of a CUDA graph of up to GRAPH_STEPS steps)."""
         if self.device.is_cuda:
-            if self._graph is None or self._graph_state is not state:
-                self._capture(state)
-            for _ in range(n):
-                wp.capture_launch(self._graph)
+            if self._graph_state is not state:
+                self._graphs, self._graph_state = {}, state
+            whole, rest = divmod(n, GRAPH_STEPS)
+            for _ in range(whole):
+                wp.capture_launch(self._graph(state, GRAPH_STEPS))
+            if rest:
+                wp.capture_launch(self._graph(state, rest))
         else:
             for _ in range(n):
                 self._launch_step(state)
         state.step += n
         state.time = state.step * self.numerics.dt
 
-    def _capture(self, state: State):
-        updates = [self.euler_update, self.heun_update, self.stage_update, self.centre_sums, self.recentre, self.shift_patches]
-        for kernel in self.kernels.all() + updates:
-            kernel.module.load(self.device)
-        with wp.ScopedCapture(device=self.device, force_module_load=True) as capture:
-            self._launch_step(state)
-        self._graph, self._graph_state = capture.graph, state
+    def _graph(self, state: State, steps: int):
+        """The CUDA graph of ``steps`` consecutive steps of ``state``, recorded on first use."""
+        if steps not in self._graphs:
+            updates = [self.euler_update, self.heun_update, self.stage_update, self.centre_sums, self.recentre, self.shift_patches]
+            for kernel in self.kernels.all() + updates:
+                kernel.module.load(self.device)
+            with wp.ScopedCapture(device=self.device, force_module_load=True) as capture:
+                for _ in range(steps):
+                    self._launch_step(state)
+            self._graphs[steps] = capture.graph
+        return self._graphs[steps]
 
     # -- output and health ---------------------------------------------------------------------
     def diagnose(self, state: State) -> Workspace:
