@@ -8,14 +8,14 @@ import warp as wp
 
 from . import stencil
 from .stencil import cell_and_lane, patch_node, wrap_once
-from .terms import Terms
+from .terms import Terms, module_options
 
 
 @functools.cache
-def build(scalar, terms: Terms, nine_point: bool):
+def build(scalar, terms: Terms, nine_point: bool, deterministic: bool = False):
     _, _, gradient, _ = stencil.build(scalar, nine_point)
 
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options=module_options(deterministic))
     def force_and_torque(
         phi: wp.array3d(dtype=scalar),
         theta: wp.array(dtype=scalar),
@@ -26,11 +26,15 @@ def build(scalar, terms: Terms, nine_point: bool):
         Qxy: wp.array2d(dtype=scalar),
         coefficients: wp.array2d(dtype=scalar),  # per cell, see warpcell.stepper.cell_coefficients
         inv_lambda: scalar,
+        inv_xi: scalar,
         block: int,
         force: wp.array2d(dtype=scalar),
         torque: wp.array(dtype=scalar),
+        vx: wp.array2d(dtype=scalar),
+        vy: wp.array2d(dtype=scalar),
     ):
-        """F_i = sum P grad phi_i + zeta Q . grad phi_i;  tau_i = (1/lambda) sum phi_i Q_i ^ Q (one block per cell)."""
+        """F_i = sum P grad phi_i + zeta Q . grad phi_i;  tau_i = (1/lambda) sum phi_i Q_i ^ Q (one block per cell);
+        then, if the vorticity torque needs it, the tissue velocity v(x) = sum_i phi_i F_i / xi."""
         i, lane = cell_and_lane(wp.tid(), block)
         P = phi.shape[1]
         Lx = pressure.shape[1]
@@ -63,6 +67,16 @@ def build(scalar, terms: Terms, nine_point: bool):
             if lane == 0:
                 force[i, 0] = sx[0]
                 force[i, 1] = sy[0]
+            if wp.static(terms.vorticity_torque):
+                ux = sx[0] * inv_xi  # every lane holds the block's sum
+                uy = sy[0] * inv_xi
+                for j in range(lane, P * P, block):
+                    r, c = patch_node(j, P)
+                    p = phi[i, r, c]
+                    y = origin[i, 2] + wrap_once(origin[i, 1] + r, Ly)
+                    x = wrap_once(origin[i, 0] + c, Lx)
+                    wp.atomic_add(vx, y, x, p * ux)
+                    wp.atomic_add(vy, y, x, p * uy)
         if wp.static(terms.torque):
             st = wp.tile_sum(wp.tile(tq))
             if lane == 0:

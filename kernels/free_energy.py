@@ -5,7 +5,7 @@ import functools
 import warp as wp
 
 from . import stencil
-from .stencil import wrap_once
+from .stencil import cell_and_lane, patch_node, wrap_once
 from .terms import Terms, module_options
 
 
@@ -20,24 +20,25 @@ def build(scalar, terms: Terms, nine_point: bool, deterministic: bool = False):
         Ly: int,
         area: wp.array(dtype=scalar),
         sum_phi2: wp.array2d(dtype=scalar),
-        nloop: int,
         coefficients: wp.array2d(dtype=scalar),  # per cell; columns 3, 4: 8 gamma / lambda, 2 gamma lambda
         area_coef: scalar,  # 4 mu / A0
         inv_A0: scalar,
         rep_coef: scalar,  # 2 kappa / lambda
+        block: int,
         dF: wp.array3d(dtype=scalar),
         pressure: wp.array2d(dtype=scalar),
     ):
-        i, r, t = wp.tid()
+        """dF/dphi_i at every patch node (one block per cell), and the pressure term scattered to the lattice."""
+        i, lane = cell_and_lane(wp.tid(), block)
+        P = phi.shape[1]
         Lx = sum_phi2.shape[1]
-        y = origin[i, 2] + wrap_once(origin[i, 1] + r, Ly)
         ch_bulk = coefficients[i, 3]
         ch_grad = coefficients[i, 4]
         area_term = scalar(0.0)
         if wp.static(terms.area):
             area_term = area_coef * (scalar(1.0) - area[i] * inv_A0)
-        for k in range(nloop):
-            c = t * nloop + k
+        for j in range(lane, P * P, block):
+            r, c = patch_node(j, P)
             p = phi[i, r, c]
             d = scalar(0.0)
             if wp.static(terms.cahn_hilliard):
@@ -45,6 +46,7 @@ def build(scalar, terms: Terms, nine_point: bool, deterministic: bool = False):
             if wp.static(terms.area):
                 d = d - area_term * p
             if wp.static(terms.repulsion):
+                y = origin[i, 2] + wrap_once(origin[i, 1] + r, Ly)
                 x = wrap_once(origin[i, 0] + c, Lx)
                 rep = rep_coef * p * (sum_phi2[y, x] - p * p)
                 d = d + rep

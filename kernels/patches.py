@@ -1,4 +1,9 @@
-"""Moving patches: circular-mean centre of mass and whole-node shifts after each full step (MODEL.md §3)."""
+"""Moving patches: circular-mean centre of mass and whole-node shifts after each full step (MODEL.md §3).
+
+Euler and Heun sum the centre of mass inside their last rate kernel (``kernels/rates.py``);
+RKL2 and the output path use ``centre_sums`` and ``recentre`` here. Both share the functions of
+``build_centre``, so both move patches by the same arithmetic.
+"""
 
 import functools
 
@@ -8,46 +13,25 @@ from .stencil import cell_and_lane, patch_node, wrap, wrap_once
 
 
 @functools.cache
-def build(scalar):
-    @wp.kernel(module="unique")
-    def centre_sums(
-        phi: wp.array3d(dtype=scalar),
-        origin: wp.array2d(dtype=wp.int32),
-        Lx: int,
-        Ly: int,
-        block: int,
-        sums: wp.array2d(dtype=scalar),
-    ):
-        """Per cell: sum phi cos/sin(2 pi x / Lx) and cos/sin(2 pi y / Ly), for the periodic mean (one block per cell)."""
-        i, lane = cell_and_lane(wp.tid(), block)
-        P = phi.shape[1]
-        two_pi = scalar(6.283185307179586)
-        scx = scalar(0.0)
-        ssx = scalar(0.0)
-        scy = scalar(0.0)
-        ssy = scalar(0.0)
-        for j in range(lane, P * P, block):
-            r, c = patch_node(j, P)
-            p = phi[i, r, c]
-            ax = two_pi * scalar(wrap_once(origin[i, 0] + c, Lx)) / scalar(Lx)
-            ay = two_pi * scalar(wrap_once(origin[i, 1] + r, Ly)) / scalar(Ly)
-            scx += p * wp.cos(ax)
-            ssx += p * wp.sin(ax)
-            scy += p * wp.cos(ay)
-            ssy += p * wp.sin(ay)
-        t0 = wp.tile_sum(wp.tile(scx))
-        t1 = wp.tile_sum(wp.tile(ssx))
-        t2 = wp.tile_sum(wp.tile(scy))
-        t3 = wp.tile_sum(wp.tile(ssy))
-        if lane == 0:
-            sums[i, 0] = t0[0]
-            sums[i, 1] = t1[0]
-            sums[i, 2] = t2[0]
-            sums[i, 3] = t3[0]
+def build_centre(scalar):
+    """centre_terms: a node's contribution to the periodic-mean sums; recentre_cell: origin from the sums."""
+    vec4 = wp.types.vector(length=4, dtype=scalar)
+    two_pi = wp.constant(scalar(6.283185307179586))
 
-    @wp.kernel(module="unique")
-    def recentre(
-        sums: wp.array2d(dtype=scalar),
+    @wp.func
+    def centre_terms(p: scalar, x: int, y: int, Lx: int, Ly: int) -> vec4:
+        """p cos/sin(2 pi x / Lx) and p cos/sin(2 pi y / Ly) at patch node (x, y) (x < 2 Lx, y < 2 Ly)."""
+        ax = two_pi * scalar(wrap_once(x, Lx)) / scalar(Lx)
+        ay = two_pi * scalar(wrap_once(y, Ly)) / scalar(Ly)
+        return vec4(p * wp.cos(ax), p * wp.sin(ax), p * wp.cos(ay), p * wp.sin(ay))
+
+    @wp.func
+    def recentre_cell(
+        i: int,
+        scx: scalar,
+        ssx: scalar,
+        scy: scalar,
+        ssy: scalar,
         Lx: int,
         Ly: int,
         half: int,
@@ -56,10 +40,8 @@ def build(scalar):
         centre: wp.array2d(dtype=scalar),
     ):
         """New centre, nearest node, patch origin and the whole-node shift that takes the patch there."""
-        i = wp.tid()
-        two_pi = scalar(6.283185307179586)
-        cx = wp.atan2(sums[i, 1], sums[i, 0]) * scalar(Lx) / two_pi
-        cy = wp.atan2(sums[i, 3], sums[i, 2]) * scalar(Ly) / two_pi
+        cx = wp.atan2(ssx, scx) * scalar(Lx) / two_pi
+        cy = wp.atan2(ssy, scy) * scalar(Ly) / two_pi
         if cx < scalar(0.0):
             cx = cx + scalar(Lx)
         if cy < scalar(0.0):
@@ -79,19 +61,66 @@ def build(scalar):
         origin[i, 0] = ox
         origin[i, 1] = oy
 
+    return centre_terms, recentre_cell
+
+
+@functools.cache
+def build(scalar):
+    centre_terms, recentre_cell = build_centre(scalar)
+    vec4 = wp.types.vector(length=4, dtype=scalar)
+
+    @wp.kernel(module="unique")
+    def centre_sums(
+        phi: wp.array3d(dtype=scalar),
+        origin: wp.array2d(dtype=wp.int32),
+        Lx: int,
+        Ly: int,
+        block: int,
+        sums: wp.array2d(dtype=scalar),
+    ):
+        """Per cell: sum phi cos/sin(2 pi x / Lx) and cos/sin(2 pi y / Ly), for the periodic mean (one block per cell)."""
+        i, lane = cell_and_lane(wp.tid(), block)
+        P = phi.shape[1]
+        s = vec4()
+        for j in range(lane, P * P, block):
+            r, c = patch_node(j, P)
+            s += centre_terms(phi[i, r, c], origin[i, 0] + c, origin[i, 1] + r, Lx, Ly)
+        t0 = wp.tile_sum(wp.tile(s[0]))
+        t1 = wp.tile_sum(wp.tile(s[1]))
+        t2 = wp.tile_sum(wp.tile(s[2]))
+        t3 = wp.tile_sum(wp.tile(s[3]))
+        if lane == 0:
+            sums[i, 0] = t0[0]
+            sums[i, 1] = t1[0]
+            sums[i, 2] = t2[0]
+            sums[i, 3] = t3[0]
+
+    @wp.kernel(module="unique")
+    def recentre(
+        sums: wp.array2d(dtype=scalar),
+        Lx: int,
+        Ly: int,
+        half: int,
+        origin: wp.array2d(dtype=wp.int32),
+        shift: wp.array2d(dtype=wp.int32),
+        centre: wp.array2d(dtype=scalar),
+    ):
+        i = wp.tid()
+        recentre_cell(i, sums[i, 0], sums[i, 1], sums[i, 2], sums[i, 3], Lx, Ly, half, origin, shift, centre)
+
     @wp.kernel(module="unique")
     def shift_patches(
         src: wp.array3d(dtype=scalar),
         shift: wp.array2d(dtype=wp.int32),
-        nloop: int,
+        block: int,
         dst: wp.array3d(dtype=scalar),
     ):
-        """dst[r, c] = src[r + dy, c + dx]; nodes entering the patch start at 0."""
-        i, r, t = wp.tid()
+        """dst[r, c] = src[r + dy, c + dx]; nodes entering the patch start at 0 (one block per cell)."""
+        i, lane = cell_and_lane(wp.tid(), block)
         P = src.shape[1]
-        rs = r + shift[i, 1]
-        for k in range(nloop):
-            c = t * nloop + k
+        for j in range(lane, P * P, block):
+            r, c = patch_node(j, P)
+            rs = r + shift[i, 1]
             cs = c + shift[i, 0]
             v = scalar(0.0)
             if rs >= 0 and rs < P and cs >= 0 and cs < P:

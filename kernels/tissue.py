@@ -1,11 +1,9 @@
-"""Tissue fields on the full lattice: sums over cells (MODEL.md §4 steps 1 and 4) and the stress.
+"""Tissue fields on the full lattice: sums over cells (MODEL.md §4 step 1) and the stress.
 
-Launch layouts (same source on every device, see ``warpcell.stepper``):
-- node kernels run on ``(N, P, P // nloop)``; each thread walks ``nloop`` consecutive patch
-  columns (``nloop = 1`` on CUDA, ``nloop = P`` on the serial CPU device);
-- kernels that also integrate over a cell (here A_i) run one block of ``block`` threads per cell
-  (``dim = N * block``); the lanes stride over the patch and ``wp.tile_sum`` reduces them, so a
-  per-cell integral is one plain store instead of P^2 contended atomics (``block = 1`` on CPU).
+Launch layout (same source on every device, see ``warpcell.stepper``): every patch kernel runs one
+block of ``block`` threads per cell (``dim = N * block``); the lanes stride over the patch nodes, and
+per-cell integrals (here A_i) are reduced with ``wp.tile_sum``, so an integral is one plain store
+instead of P^2 contended atomics. On the serial CPU device ``block = 1``: one thread walks a patch.
 """
 
 import functools
@@ -82,30 +80,6 @@ def build(scalar, terms: Terms, deterministic: bool = False):
             vy[y, x] = zero
 
     @wp.kernel(module="unique", module_options=options)
-    def tissue_velocity(
-        phi: wp.array3d(dtype=scalar),
-        origin: wp.array2d(dtype=wp.int32),
-        Ly: int,
-        force: wp.array2d(dtype=scalar),
-        inv_xi: scalar,
-        nloop: int,
-        vx: wp.array2d(dtype=scalar),
-        vy: wp.array2d(dtype=scalar),
-    ):
-        """v(x) = sum_i phi_i v_i with v_i = F_i / xi of this same evaluation."""
-        i, r, t = wp.tid()
-        Lx = vx.shape[1]
-        y = origin[i, 2] + wrap_once(origin[i, 1] + r, Ly)
-        ux = force[i, 0] * inv_xi
-        uy = force[i, 1] * inv_xi
-        for k in range(nloop):
-            c = t * nloop + k
-            p = phi[i, r, c]
-            x = wrap_once(origin[i, 0] + c, Lx)
-            wp.atomic_add(vx, y, x, p * ux)
-            wp.atomic_add(vy, y, x, p * uy)
-
-    @wp.kernel(module="unique", module_options=options)
     def tissue_stress(
         pressure: wp.array2d(dtype=scalar),
         Qxx: wp.array2d(dtype=scalar),
@@ -124,4 +98,4 @@ def build(scalar, terms: Terms, deterministic: bool = False):
         sxy[y, x] = -zeta * Qxy[y, x]
         syy[y, x] = -p + zeta * Qxx[y, x]
 
-    return clear_tissue, tissue_sums, tissue_velocity, tissue_stress
+    return clear_tissue, tissue_sums, tissue_stress

@@ -63,13 +63,13 @@ def kernel_profile(sim, steps: int = 5) -> None:
         print(f"    {name:40s} {n // steps:3d}/step {t / steps * 1e3:9.1f} us/step")
 
 
-def bench(n_cells: int, device: str, steps: int, precision: str, integrator: str, row_loop: bool | None = None,
+def bench(n_cells: int, device: str, steps: int, precision: str, integrator: str, block: int | None = None,
           deterministic: bool = False, profile: bool = False):
     L = int(round(400 * math.sqrt(n_cells / 896)))
     params = {**PAPER, "precision": precision, "integrator": integrator, "deterministic": deterministic}
     sim = warpcell.Simulation.seeded(n_cells, L, L, params, seed=1, device=device)
-    if row_loop is not None:
-        sim.stepper.use_row_loop(row_loop)
+    if block is not None:
+        sim.stepper.block = block
     sim.relax(1.0)  # compiles the passive kernels and smooths the sharp discs
     sim.step(sim.numerics.check_every)  # compiles the active kernels, records the CUDA graph
     wp.synchronize_device(sim.device)
@@ -84,7 +84,7 @@ def bench(n_cells: int, device: str, steps: int, precision: str, integrator: str
     sps = steps / elapsed
     nbytes = min_bytes_per_step(n_cells, P, L, 4 if precision == "float32" else 8, evals)
     return dict(cells=n_cells, L=L, P=P, device=str(sim.device), precision=precision, integrator=integrator,
-                row_loop=sim.stepper.nloop > 1, deterministic=deterministic,
+                block=sim.stepper.block, deterministic=deterministic,
                 steps=steps, seconds=elapsed, steps_per_s=sps, evals_per_s=sps * evals,
                 node_evals_per_s=sps * evals * n_cells * P * P, min_GB_per_step=nbytes / 1e9,
                 achieved_GBps=nbytes * sps / 1e9, time_units_per_s=sps * sim.numerics.dt)
@@ -122,21 +122,21 @@ def main(argv=None):
     ap.add_argument("--deterministic", choices=["off", "on", "both"], default="off",
                     help="numerics.deterministic: fixed-order lattice sums on CUDA")
     ap.add_argument("--profile", action="store_true", help="also print GPU time per kernel")
-    ap.add_argument("--row-loop", choices=["auto", "on", "off", "both"], default="auto",
-                    help="one thread per patch row or per node (auto: rows on CPU, nodes on CUDA)")
+    ap.add_argument("--block", type=int, nargs="+", default=[None],
+                    help="threads per cell (default: 1 on CPU, warpcell.stepper.CUDA_CELL_BLOCK on CUDA)")
     args = ap.parse_args(argv)
     dev = resolve_device(args.device)
     bw = copy_bandwidth(dev)
     print(f"warp {wp.__version__}, device {dev} ({dev.name}), copy bandwidth {bw / 1e9:.0f} GB/s", flush=True)
     rows = []
-    modes = {"auto": [None], "on": [True], "off": [False], "both": [False, True]}[args.row_loop]
+    modes = args.block
     determinism = {"off": [False], "on": [True], "both": [False, True]}[args.deterministic]
     for n in args.cells:
         for mode, det in [(m, d) for m in modes for d in determinism]:
             r = bench(n, args.device, args.steps, args.precision, args.integrator, mode, det, args.profile)
             r["roofline_fraction"] = r["achieved_GBps"] * 1e9 / bw
             rows.append(r)
-            print(f"N={r['cells']:>8} L={r['L']:>6} P={r['P']} rows={int(r['row_loop'])} det={int(r['deterministic'])} steps/s={r['steps_per_s']:10.1f} "
+            print(f"N={r['cells']:>8} L={r['L']:>6} P={r['P']} block={r['block']} det={int(r['deterministic'])} steps/s={r['steps_per_s']:10.1f} "
                   f"node-evals/s={r['node_evals_per_s']:.3e} GB/s={r['achieved_GBps']:8.1f} "
                   f"({100 * r['roofline_fraction']:.1f}% of copy) time-units/s={r['time_units_per_s']:.1f}", flush=True)
     if args.replicas:

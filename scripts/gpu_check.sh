@@ -10,7 +10,7 @@ export PYTHONPATH=/tmp/site:/tmp/pkg PYTHONUNBUFFERED=1
 nvidia-smi --query-gpu=name,memory.total,driver_version,clocks.max.sm --format=csv
 [ -n "$NO_TESTS" ] || WARPCELL_TEST_DEVICE=cuda timeout "${TEST_TIMEOUT:-300}" python3 -m pytest -q -p no:cacheprovider \
   tests/test_reference.py tests/test_physics.py tests/test_stability.py tests/test_batch.py 2>&1 | tee "$OUT/cuda_tests.log"
-python3 scripts/bench.py --device cuda --cells ${CELLS:-896 3584 14336 57344} --steps "${STEPS:-500}" --row-loop "${ROW_LOOP:-auto}" \
+python3 scripts/bench.py --device cuda --cells ${CELLS:-896 3584 14336 57344} --steps "${STEPS:-500}" ${BLOCK:+--block $BLOCK} \
   --replicas "${REPLICAS:-0}" --deterministic "${DET:-off}" ${PROFILE:+--profile} --csv "$OUT/bench.csv" 2>&1 | tee "$OUT/bench.log"
 if [ -n "$RESTART" ]; then  # kill -9 + resume vs straight runs, both modes (scripts/restart_identity.py)
   for det in "" --deterministic; do python3 scripts/restart_identity.py --scene paper --t-run "$RESTART" --device cuda $det; done 2>&1 | grep -v "^warpcell:" | tee "$OUT/restart.log"

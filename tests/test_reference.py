@@ -61,13 +61,16 @@ def test_zero_coefficients_compile_out_and_agree(active_start, device):
         assert _rel(sim.theta + 1, ref.theta + 1) < 1e-10, off
 
 
-def test_row_and_node_launch_layouts_agree(active_start, device):
-    """One thread per patch row (CPU default) or per node (CUDA default): the same discrete equations."""
+def test_block_sizes_agree(active_start, device):
+    """One thread per cell (the CPU layout) or blocks of lanes striding over the patch (CUDA): the same equations.
+    Only on CUDA: Warp's CPU device runs each thread as its own block, so lanes there cannot share a tile."""
+    if not device.startswith("cuda"):
+        pytest.skip("blocks of several lanes need a CUDA device")
     phi, theta = active_start
     out = []
-    for rows in (True, False):
+    for block in (1, 256):
         sim = warpcell.Simulation.from_fields(phi, theta, ACTIVE, device=device, dtype="float64")
-        sim.stepper.use_row_loop(rows)
+        sim.stepper.block = block
         sim.step(10)
         out.append((sim.cell_fields(), sim.theta))
     assert _rel(out[0][0], out[1][0]) < 1e-12 and _rel(out[0][1], out[1][1]) < 1e-12

@@ -1,7 +1,10 @@
 """The stepper: one evaluation of the rates (MODEL.md §4) and the explicit time steps built on it (§5).
 
-All buffers are allocated once, so a whole step is a fixed sequence of launches; on CUDA it is
-recorded once as a CUDA graph and replayed.
+An evaluation is four or five launches (tissue sums; dF/dphi and pressure; forces, torques and
+the tissue velocity; omega; the fused rate-and-update, which also clears the lattice sums and, at
+the end of a step, recentres the patches), a Heun step two evaluations and a patch shift. All
+buffers are allocated once, so a step is a fixed sequence of launches; on CUDA ``GRAPH_STEPS``
+steps are recorded once as a CUDA graph and replayed.
 """
 
 from __future__ import annotations
@@ -39,17 +42,17 @@ def rkl2_coefficients(s: int):
 
 
 class _Kernels:
-    """One specialised build of every stage for a term set, stencil and scalar type."""
+    """One specialised build of every stage of an evaluation for a term set, stencil and scalar type."""
 
-    def __init__(self, scalar, terms, nine_point: bool, deterministic: bool):
+    def __init__(self, scalar, terms, nine_point: bool, deterministic: bool, clear: bool = True):
         self.terms = terms
-        self.clear_tissue, self.tissue_sums, self.tissue_velocity, self.tissue_stress = tissue.build(scalar, terms, deterministic)
+        self.clear_tissue, self.tissue_sums, self.tissue_stress = tissue.build(scalar, terms, deterministic)
         self.free_energy = free_energy.build(scalar, terms, nine_point, deterministic)
-        self.force_and_torque, self.vorticity_torque = forces.build(scalar, terms, nine_point)
-        self.phase_rate, self.angle_rate = rates.build(scalar, terms, nine_point)
+        self.force_and_torque, self.vorticity_torque = forces.build(scalar, terms, nine_point, deterministic)
+        self.rate_update = {u: rates.build(scalar, terms, nine_point, u, clear) for u in rates.Update}
 
     def all(self):
-        return [v for v in vars(self).values() if isinstance(v, wp.Kernel)]
+        return [v for v in vars(self).values() if isinstance(v, wp.Kernel)] + list(self.rate_update.values())
 
 
 class Workspace:
@@ -72,6 +75,7 @@ class Workspace:
         self.dF = patches_()
         self.k1_phi, self.k2_phi, self.phi_star, self.phi_next = patches_(), patches_(), patches_(), patches_()
         self.k1_theta, self.k2_theta, self.theta_star = cells(), cells(), cells()
+        self.dirty = False  # the lattice sums hold an output evaluation's values: clear before the next step
         self.centre_sums = cells(4)
         self.centre = cells(2)
         self.shift = wp.zeros((N, 2), dtype=wp.int32, device=device)
@@ -89,8 +93,9 @@ class Stepper:
         self.scalar, self.device = scalar, device
         nine = numerics.stencil == "9pt"
         self.kernels = _Kernels(scalar, model.terms(), nine, numerics.deterministic)
-        self.diagnostic_kernels = _Kernels(scalar, model.terms(diagnostics=True), nine, numerics.deterministic)
-        self.euler_update, self.heun_update, self.stage_update = rates.build_updates(scalar)
+        # output evaluations leave the lattice sums in place for the caller to read
+        self.diagnostic_kernels = _Kernels(scalar, model.terms(diagnostics=True), nine, numerics.deterministic, clear=False)
+        self.stage_update = rates.build_stage_update(scalar)
         self.centre_sums, self.recentre, self.shift_patches = patches.build(scalar)
         self.cell_health = checks.build(scalar)
         self.ws = workspace or Workspace(N, P, Lx, self.rows, scalar, device)  # shareable: steppers of one state never overlap
@@ -100,10 +105,10 @@ class Stepper:
         if numerics.integrator == "rkl2" and not hasattr(self.ws, "phi_third"):  # a third stage buffer
             self.ws.phi_third = wp.zeros_like(self.ws.phi_star)
             self.ws.theta_next, self.ws.theta_third = wp.zeros_like(self.ws.theta_star), wp.zeros_like(self.ws.theta_star)
-        # Serial CPU threads pay a per-thread cost: there each thread walks a whole patch row.
-        self.use_row_loop(device.is_cpu)
-        # Per-cell integrals: one block per cell reduced with tile_sum (a single thread per cell on CPU).
+        # One block per cell (a single thread per cell on the serial CPU device, where threads are costly).
         self.block = 1 if device.is_cpu else CUDA_CELL_BLOCK
+        self._graphs = {}  # steps per graph -> CUDA graph, for self._graph_state
+        self._graph_state = None
 
     def set_replica_models(self, models: list[ModelParameters], sizes: list[int]) -> None:
         """Each replica's own zeta, K, J, gamma (``cell_coefficients``) for its ``sizes[b]`` cells, and its
@@ -113,80 +118,74 @@ class Stepper:
         self.coefficients.assign(per_cell.astype(dtype))
         self.replica_zeta.assign(np.array([m.zeta for m in models], dtype=dtype))
 
-    def use_row_loop(self, on: bool) -> None:
-        """Node kernels with one thread per patch row (on; suits the serial CPU device) or per patch node
-        (off; CUDA): the same kernels and results, up to the order of the float atomics on the lattice."""
-        self.nloop = self.P if on else 1
-        self.node_dim = (self.N, self.P, self.P // self.nloop)
-        self._graphs = {}  # steps per graph -> CUDA graph, for self._graph_state
-        self._graph_state = None
-
     def launch_per_cell(self, kernel, inputs, outputs):
-        """Launch a kernel that integrates over each cell's patch: one block of ``self.block`` lanes per cell."""
+        """Launch a patch kernel: one block of ``self.block`` lanes per cell, striding over its patch nodes."""
         wp.launch(kernel, self.N * self.block, inputs + [self.block], outputs, device=self.device, block_dim=self.block)
 
     # -- one evaluation of the rates -------------------------------------------------------------
-    def evaluate(self, phi, theta, origin, k_phi, k_theta, kernels=None):
-        """Rates k_phi, k_theta of the state (phi, theta); every quantity from this same state."""
+    def evaluate(self, phi, theta, origin, update, y0=None, k1=None, h=0.0, rate=None, out=None, kernels=None):
+        """One evaluation of the rates of the state (phi, theta), every quantity from this same state, ending
+        in the fused rate-and-update kernel: ``update`` (a ``rates.Update``) says what it writes, from y0 =
+        (phi, theta) at the start of the step and k1 = its first rate, into ``rate`` and ``out``."""
         k = kernels or self.kernels
-        t, ws, m, dev, s = k.terms, self.ws, self.model, self.device, self.scalar
-        dim, nloop = self.node_dim, self.nloop
-        wp.launch(k.clear_tissue, (self.rows, self.Lx), [], [ws.sum_phi2, ws.sum_phi, ws.Qxx, ws.Qxy, ws.pressure, ws.vx, ws.vy], device=dev)
+        t, ws, m, s = k.terms, self.ws, self.model, self.scalar
         self.launch_per_cell(k.tissue_sums, [phi, theta, origin, self.Ly], [ws.sum_phi2, ws.sum_phi, ws.Qxx, ws.Qxy, ws.area])
-        wp.launch(
-            k.free_energy,
-            dim,
-            [phi, origin, self.Ly, ws.area, ws.sum_phi2, nloop, self.coefficients,
-             s(4 * m.mu / m.A0), s(1 / m.A0), s(2 * m.kappa / m.lambda_)],
-            [ws.dF, ws.pressure],
-            device=dev,
-        )
+        self.launch_per_cell(k.free_energy, [phi, origin, self.Ly, ws.area, ws.sum_phi2, self.coefficients,
+                                             s(4 * m.mu / m.A0), s(1 / m.A0), s(2 * m.kappa / m.lambda_)], [ws.dF, ws.pressure])
         if t.force or t.torque:
             # Per-cell integrals are stored, not accumulated: no zeroing needed.
-            self.launch_per_cell(k.force_and_torque, [phi, theta, origin, self.Ly, ws.pressure, ws.Qxx, ws.Qxy, self.coefficients, s(1 / m.lambda_)],
-                                 [ws.force, ws.torque])
+            self.launch_per_cell(k.force_and_torque, [phi, theta, origin, self.Ly, ws.pressure, ws.Qxx, ws.Qxy, self.coefficients,
+                                                      s(1 / m.lambda_), s(1 / m.xi)], [ws.force, ws.torque, ws.vx, ws.vy])
         if t.vorticity_torque:
-            wp.launch(k.tissue_velocity, dim, [phi, origin, self.Ly, ws.force, s(1 / m.xi), nloop], [ws.vx, ws.vy], device=dev)
             self.launch_per_cell(k.vorticity_torque, [phi, origin, self.Ly, ws.vx, ws.vy], [ws.omega])
-        wp.launch(k.phase_rate, dim, [phi, ws.dF, ws.force, s(1 / m.xi), nloop], [k_phi], device=dev)
-        wp.launch(k.angle_rate, self.N, [ws.torque, ws.omega, self.coefficients], [k_theta], device=dev)
+        y0_phi, y0_theta = y0 or (phi, theta)
+        k1_phi, k1_theta = k1 or (ws.k1_phi, ws.k1_theta)
+        rate_phi, rate_theta = rate or (ws.k2_phi, ws.k2_theta)
+        out_phi, out_theta = out or (ws.phi_next, ws.theta_star)
+        self.launch_per_cell(
+            k.rate_update[update],
+            [phi, origin, self.Ly, ws.dF, ws.force, ws.torque, ws.omega, self.coefficients, s(1 / m.xi),
+             y0_phi, y0_theta, k1_phi, k1_theta, s(h)],
+            [rate_phi, rate_theta, out_phi, out_theta, ws.sum_phi2, ws.sum_phi, ws.Qxx, ws.Qxy, ws.pressure, ws.vx, ws.vy,
+             ws.shift, ws.centre],
+        )
 
     # -- time steps ------------------------------------------------------------------------------
     def _launch_step(self, state: State):
-        ws, dev, dt = self.ws, self.device, self.scalar(self.numerics.dt)
+        ws, dt, U = self.ws, self.numerics.dt, rates.Update
         phi, theta, origin = state.phi, state.theta, state.origin
-        n_phi, n_theta = phi.size, self.N
-        flat = lambda a: a.flatten()  # noqa: E731  (views, no copies)
-        self.evaluate(phi, theta, origin, ws.k1_phi, ws.k1_theta)
-        if self.numerics.integrator == "heun":
-            wp.launch(self.euler_update, n_phi, [flat(phi), flat(ws.k1_phi), dt], [flat(ws.phi_star)], device=dev)
-            wp.launch(self.euler_update, n_theta, [theta, ws.k1_theta, dt], [ws.theta_star], device=dev)
-            self.evaluate(ws.phi_star, ws.theta_star, origin, ws.k2_phi, ws.k2_theta)
-            half = self.scalar(0.5 * self.numerics.dt)
-            wp.launch(self.heun_update, n_phi, [flat(phi), flat(ws.k1_phi), flat(ws.k2_phi), half], [flat(ws.phi_next)], device=dev)
-            wp.launch(self.heun_update, n_theta, [theta, ws.k1_theta, ws.k2_theta, half], [theta], device=dev)
-        elif self.numerics.integrator == "rkl2":
-            self.move_patches(self._rkl2_stages(phi, theta, origin), origin, phi)
-            return
+        integrator = self.numerics.integrator
+        if integrator == "heun":
+            self.evaluate(phi, theta, origin, U.PREDICT, h=dt, rate=(ws.k1_phi, ws.k1_theta), out=(ws.phi_star, ws.theta_star))
+            self.evaluate(ws.phi_star, ws.theta_star, origin, U.CORRECT, y0=(phi, theta), k1=(ws.k1_phi, ws.k1_theta),
+                          h=0.5 * dt, out=(ws.phi_next, theta))
+        elif integrator == "euler":
+            self.evaluate(phi, theta, origin, U.EULER, h=dt, out=(ws.phi_next, theta))
         else:
-            wp.launch(self.euler_update, n_phi, [flat(phi), flat(ws.k1_phi), dt], [flat(ws.phi_next)], device=dev)
-            wp.launch(self.euler_update, n_theta, [theta, ws.k1_theta, dt], [theta], device=dev)
-        self.move_patches(ws.phi_next, origin, phi)
+            new_phi = self._rkl2_stages(phi, theta, origin)
+            self.launch_per_cell(self.centre_sums, [new_phi, origin, self.Lx, self.Ly], [ws.centre_sums])
+            wp.launch(self.recentre, self.N, [ws.centre_sums, self.Lx, self.Ly, self.P // 2], [origin, ws.shift, ws.centre],
+                      device=self.device)
+            self.launch_per_cell(self.shift_patches, [new_phi, ws.shift], [phi])
+            return
+        # Euler and Heun recentred the patches in their last kernel; move phi there
+        self.launch_per_cell(self.shift_patches, [ws.phi_next, ws.shift], [phi])
 
     def _rkl2_stages(self, phi, theta, origin):
-        """The s stages of RKL2 after k1 = rates(y_n); theta is updated in place, the new phi is returned
+        """The s stages of RKL2; theta is updated in place, the new phi is returned
         (in one of three stage buffers, rotated so that no stage overwrites what it reads)."""
         ws, dev, dt, s = self.ws, self.device, self.numerics.dt, self.scalar
         mu_t1, stages = rkl2_coefficients(self.numerics.stages)
         bufs_phi = [ws.phi_star, ws.phi_next, ws.phi_third]
         bufs_theta = [ws.theta_star, ws.theta_next, ws.theta_third]
         n = phi.size
-        wp.launch(self.euler_update, n, [phi.flatten(), ws.k1_phi.flatten(), s(mu_t1 * dt)], [bufs_phi[0].flatten()], device=dev)
-        wp.launch(self.euler_update, self.N, [theta, ws.k1_theta, s(mu_t1 * dt)], [bufs_theta[0]], device=dev)
+        # k1 = rates(y_n) and Y_1 = y_n + mu~_1 dt k1
+        self.evaluate(phi, theta, origin, rates.Update.PREDICT, h=mu_t1 * dt, rate=(ws.k1_phi, ws.k1_theta),
+                      out=(bufs_phi[0], bufs_theta[0]))
         prev_phi, prev_theta = phi, theta  # Y_{j-2}
         for j, (mu, nu, mu_t, gamma_t) in enumerate(stages, start=2):
             cur_phi, cur_theta = bufs_phi[(j - 2) % 3], bufs_theta[(j - 2) % 3]  # Y_{j-1}
-            self.evaluate(cur_phi, cur_theta, origin, ws.k2_phi, ws.k2_theta)
+            self.evaluate(cur_phi, cur_theta, origin, rates.Update.RATE, rate=(ws.k2_phi, ws.k2_theta))
             out_phi = bufs_phi[(j - 1) % 3]
             out_theta = theta if j == len(stages) + 1 else bufs_theta[(j - 1) % 3]
             coef = [s(mu), s(nu), s(1 - mu - nu), s(mu_t * dt), s(gamma_t * dt)]
@@ -197,15 +196,9 @@ class Stepper:
             prev_phi, prev_theta = cur_phi, cur_theta
         return bufs_phi[len(stages) % 3]
 
-    def move_patches(self, src, origin, dst):
-        """Recentre every patch on its cell's periodic centre of mass, by whole nodes (src -> dst)."""
-        ws, dev = self.ws, self.device
-        self.launch_per_cell(self.centre_sums, [src, origin, self.Lx, self.Ly], [ws.centre_sums])
-        wp.launch(self.recentre, self.N, [ws.centre_sums, self.Lx, self.Ly, self.P // 2], [origin, ws.shift, ws.centre], device=dev)
-        wp.launch(self.shift_patches, self.node_dim, [src, ws.shift, self.nloop], [dst], device=dev)
-
     def step(self, state: State, n: int = 1):
         """Advance ``state`` by n full steps (on the GPU: replays of a CUDA graph of up to GRAPH_STEPS steps)."""
+        self._clear_if_dirty()
         if self.device.is_cuda:
             if self._graph_state is not state:
                 self._graphs, self._graph_state = {}, state
@@ -220,10 +213,18 @@ class Stepper:
         state.step += n
         state.time = state.step * self.numerics.dt
 
+    def _clear_if_dirty(self):
+        """Every evaluation of a step leaves the lattice sums zero for the next; an output evaluation does not."""
+        ws = self.ws
+        if ws.dirty:
+            wp.launch(self.diagnostic_kernels.clear_tissue, (self.rows, self.Lx), [],
+                      [ws.sum_phi2, ws.sum_phi, ws.Qxx, ws.Qxy, ws.pressure, ws.vx, ws.vy], device=self.device)
+            ws.dirty = False
+
     def _graph(self, state: State, steps: int):
         """The CUDA graph of ``steps`` consecutive steps of ``state``, recorded on first use."""
         if steps not in self._graphs:
-            updates = [self.euler_update, self.heun_update, self.stage_update, self.centre_sums, self.recentre, self.shift_patches]
+            updates = [self.stage_update, self.centre_sums, self.recentre, self.shift_patches]
             for kernel in self.kernels.all() + updates:
                 kernel.module.load(self.device)
             with wp.ScopedCapture(device=self.device, force_module_load=True) as capture:
@@ -236,7 +237,9 @@ class Stepper:
     def diagnose(self, state: State) -> Workspace:
         """Evaluate every output quantity (all terms, stress included) at the current state."""
         ws = self.ws
-        self.evaluate(state.phi, state.theta, state.origin, ws.k1_phi, ws.k1_theta, kernels=self.diagnostic_kernels)
+        self._clear_if_dirty()
+        self.evaluate(state.phi, state.theta, state.origin, rates.Update.RATE, kernels=self.diagnostic_kernels)
+        ws.dirty = True
         wp.launch(
             self.diagnostic_kernels.tissue_stress,
             (self.rows, self.Lx),
