@@ -10,10 +10,10 @@ from .terms import Terms, module_options
 
 
 @functools.cache
-def build(scalar, terms: Terms, nine_point: bool, deterministic: bool = False):
+def build(scalar, terms: Terms, nine_point: bool, deterministic_records: int = 0):
     _, laplacian, _, _ = stencil.build(scalar, nine_point)
 
-    @wp.kernel(module="unique", module_options=module_options(deterministic))
+    @wp.kernel(module="unique", module_options=module_options(deterministic_records))
     def free_energy(
         phi: wp.array3d(dtype=scalar),
         origin: wp.array2d(dtype=wp.int32),

@@ -7,9 +7,16 @@ RKL2 and the output path use ``centre_sums`` and ``recentre`` here. Both share t
 
 import functools
 
+import numpy as np
 import warp as wp
 
 from .stencil import cell_and_lane, patch_node, wrap, wrap_once
+
+
+def trig_tables(n: int, scalar, device):
+    """cos and sin of 2 pi k / n for k < n, computed in float64 and rounded once to the scalar type."""
+    a = 2 * np.pi * np.arange(n) / n
+    return wp.array(np.cos(a), dtype=scalar, device=device), wp.array(np.sin(a), dtype=scalar, device=device)
 
 
 @functools.cache
@@ -19,11 +26,20 @@ def build_centre(scalar):
     two_pi = wp.constant(scalar(6.283185307179586))
 
     @wp.func
-    def centre_terms(p: scalar, x: int, y: int, Lx: int, Ly: int) -> vec4:
-        """p cos/sin(2 pi x / Lx) and p cos/sin(2 pi y / Ly) at patch node (x, y) (x < 2 Lx, y < 2 Ly)."""
-        ax = two_pi * scalar(wrap_once(x, Lx)) / scalar(Lx)
-        ay = two_pi * scalar(wrap_once(y, Ly)) / scalar(Ly)
-        return vec4(p * wp.cos(ax), p * wp.sin(ax), p * wp.cos(ay), p * wp.sin(ay))
+    def centre_terms(
+        p: scalar,
+        x: int,
+        y: int,
+        cos_x: wp.array(dtype=scalar),
+        sin_x: wp.array(dtype=scalar),
+        cos_y: wp.array(dtype=scalar),
+        sin_y: wp.array(dtype=scalar),
+    ) -> vec4:
+        """p cos/sin(2 pi x / Lx) and p cos/sin(2 pi y / Ly) at patch node (x, y) (x < 2 Lx, y < 2 Ly), from
+        tables of the lattice's angles (``trig_tables``), so a node costs four loads, not four sin/cos."""
+        xi = wrap_once(x, cos_x.shape[0])
+        yi = wrap_once(y, cos_y.shape[0])
+        return vec4(p * cos_x[xi], p * sin_x[xi], p * cos_y[yi], p * sin_y[yi])
 
     @wp.func
     def recentre_cell(
@@ -73,8 +89,10 @@ def build(scalar):
     def centre_sums(
         phi: wp.array3d(dtype=scalar),
         origin: wp.array2d(dtype=wp.int32),
-        Lx: int,
-        Ly: int,
+        cos_x: wp.array(dtype=scalar),
+        sin_x: wp.array(dtype=scalar),
+        cos_y: wp.array(dtype=scalar),
+        sin_y: wp.array(dtype=scalar),
         block: int,
         sums: wp.array2d(dtype=scalar),
     ):
@@ -84,7 +102,7 @@ def build(scalar):
         s = vec4()
         for j in range(lane, P * P, block):
             r, c = patch_node(j, P)
-            s += centre_terms(phi[i, r, c], origin[i, 0] + c, origin[i, 1] + r, Lx, Ly)
+            s += centre_terms(phi[i, r, c], origin[i, 0] + c, origin[i, 1] + r, cos_x, sin_x, cos_y, sin_y)
         t0 = wp.tile_sum(wp.tile(s[0]))
         t1 = wp.tile_sum(wp.tile(s[1]))
         t2 = wp.tile_sum(wp.tile(s[2]))

@@ -4,7 +4,8 @@ The last kernel of an evaluation: per patch node d phi_i/dt = -dF/dphi_i - v_i .
 lane 0 of each cell d theta_i/dt = K tau_i + J omega_i, combined at once into the integrator's
 update (``Update``), so a stage's rate never makes a round trip through memory unless a later stage
 needs it. It also zeroes the lattice accumulators at its patch nodes (every read of them in this
-evaluation is done), so the next evaluation needs no clearing launch, and, when it writes the new
+evaluation is done; the threads stride over the whole lattice), so the next evaluation needs no
+clearing launch, and, when it writes the new
 state of a full step, it sums the centre of mass and recentres the patch (MODEL.md §3).
 """
 
@@ -60,6 +61,11 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool):
         k1_phi: wp.array3d(dtype=scalar),
         k1_theta: wp.array(dtype=scalar),
         h: scalar,
+        cos_x: wp.array(dtype=scalar),  # cos/sin(2 pi x / Lx), cos/sin(2 pi y / Ly): the centre-of-mass tables
+        sin_x: wp.array(dtype=scalar),
+        cos_y: wp.array(dtype=scalar),
+        sin_y: wp.array(dtype=scalar),
+        n_threads: int,
         block: int,
         rate_phi: wp.array3d(dtype=scalar),
         rate_theta: wp.array(dtype=scalar),
@@ -100,11 +106,14 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool):
             if wp.static(update != Update.RATE):
                 out_phi[i, r, c] = new
             if wp.static(update.ends_step):
-                sums += centre_terms(new, origin[i, 0] + c, origin[i, 1] + r, Lx, Ly)
-            if wp.static(clear):
-                y = origin[i, 2] + wrap_once(origin[i, 1] + r, Ly)
-                x = wrap_once(origin[i, 0] + c, Lx)
-                zero = scalar(0.0)
+                sums += centre_terms(new, origin[i, 0] + c, origin[i, 1] + r, cos_x, sin_x, cos_y, sin_y)
+        if wp.static(clear):
+            # every read of the lattice sums in this evaluation is done: zero them for the next one,
+            # site by site over the whole lattice (a patch-node clear would write each site ~P^2 N / L^2 times)
+            zero = scalar(0.0)
+            for k in range(wp.tid(), sum_phi2.shape[0] * Lx, n_threads):
+                y = k // Lx
+                x = k - y * Lx
                 sum_phi2[y, x] = zero
                 if wp.static(terms.nematic):
                     Qxx[y, x] = zero

@@ -38,10 +38,12 @@ class Terms:
         return (self.vorticity and self.force) or self.diagnostics
 
 
-def module_options(deterministic: bool) -> dict:
-    """Warp module options of a kernel build: in deterministic mode Warp rewrites the float atomics
-    on the lattice into a sort-and-reduce, so CUDA sums come out in the same order every run."""
+def module_options(records: int) -> dict:
+    """Warp module options of a kernel build. ``records > 0``: deterministic mode, where Warp rewrites the
+    float atomics on the lattice into a sort-and-reduce, so CUDA sums come out in the same order every
+    run; ``records`` bounds the atomics one thread makes per target (its loop has a runtime bound)."""
     import warp as wp
 
-    mode = wp.DeterministicMode.RUN_TO_RUN if deterministic else wp.DeterministicMode.NOT_GUARANTEED
-    return {"deterministic": mode}
+    if records <= 0:
+        return {"deterministic": wp.DeterministicMode.NOT_GUARANTEED}
+    return {"deterministic": wp.DeterministicMode.RUN_TO_RUN, "deterministic_max_records": records}

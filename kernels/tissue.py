@@ -15,8 +15,8 @@ from .terms import Terms, module_options
 
 
 @functools.cache
-def build(scalar, terms: Terms, deterministic: bool = False):
-    options = module_options(deterministic)
+def build(scalar, terms: Terms, deterministic_records: int = 0):
+    options = module_options(deterministic_records)
 
     @wp.kernel(module="unique", module_options=options)
     def tissue_sums(

@@ -20,6 +20,7 @@ wp.config.log_level = 30  # warnings only: no init banner or module-load lines
 import warpcell  # noqa: E402
 from warpcell.device import resolve_device  # noqa: E402
 
+RANDOM_MAX = 60000  # larger scenes start from the triangular lattice
 PAPER = {"R": 8.0, "lambda": 4.0, "gamma": 0.05, "mu": 3.0, "kappa": 0.2, "xi": 1.0,
          "zeta": 0.01, "K": 2e-5, "J": 4e-3, "dt": 0.2}
 
@@ -64,26 +65,31 @@ def kernel_profile(sim, steps: int = 5) -> None:
 
 
 def bench(n_cells: int, device: str, steps: int, precision: str, integrator: str, block: int | None = None,
-          deterministic: bool = False, profile: bool = False):
+          deterministic: bool = False, profile: bool = False, max_seconds: float = 10.0):
     L = int(round(400 * math.sqrt(n_cells / 896)))
     params = {**PAPER, "precision": precision, "integrator": integrator, "deterministic": deterministic}
-    sim = warpcell.Simulation.seeded(n_cells, L, L, params, seed=1, device=device)
+    init = "random" if n_cells <= RANDOM_MAX else "triangular"  # random placement is O(N^2)
+    sim = warpcell.Simulation.seeded(n_cells, L, L, params, init=init, seed=1, device=device)
     if block is not None:
         sim.stepper.block = block
     sim.relax(1.0)  # compiles the passive kernels and smooths the sharp discs
     sim.step(sim.numerics.check_every)  # compiles the active kernels, records the CUDA graph
     wp.synchronize_device(sim.device)
     t = time.perf_counter()
-    sim.step(steps)
-    wp.synchronize_device(sim.device)
-    elapsed = time.perf_counter() - t
+    done, elapsed = 0, 0.0
+    while done < steps and (done < 10 or elapsed < max_seconds):  # large scenes: fewer steps, at least 10
+        sim.step(10)
+        done += 10
+        wp.synchronize_device(sim.device)
+        elapsed = time.perf_counter() - t
+    steps = done
     if profile and sim.device.is_cuda:
         kernel_profile(sim)
     P = sim.state.patch
     evals = 2 if integrator == "heun" else 1
     sps = steps / elapsed
     nbytes = min_bytes_per_step(n_cells, P, L, 4 if precision == "float32" else 8, evals)
-    return dict(cells=n_cells, L=L, P=P, device=str(sim.device), precision=precision, integrator=integrator,
+    return dict(cells=n_cells, L=L, P=P, init=init, device=str(sim.device), precision=precision, integrator=integrator,
                 block=sim.stepper.block, deterministic=deterministic,
                 steps=steps, seconds=elapsed, steps_per_s=sps, evals_per_s=sps * evals,
                 node_evals_per_s=sps * evals * n_cells * P * P, min_GB_per_step=nbytes / 1e9,
@@ -113,7 +119,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--device", default="auto")
     ap.add_argument("--cells", type=int, nargs="+", default=[896])
-    ap.add_argument("--steps", type=int, default=200)
+    ap.add_argument("--steps", type=int, default=200, help="steps per scene (in tens; fewer if --max-seconds pass first)")
+    ap.add_argument("--max-seconds", type=float, default=10.0, help="stop timing a scene after this long (at least 10 steps)")
     ap.add_argument("--precision", default="float32")
     ap.add_argument("--integrator", default="heun")
     ap.add_argument("--csv", default=None)
@@ -133,7 +140,7 @@ def main(argv=None):
     determinism = {"off": [False], "on": [True], "both": [False, True]}[args.deterministic]
     for n in args.cells:
         for mode, det in [(m, d) for m in modes for d in determinism]:
-            r = bench(n, args.device, args.steps, args.precision, args.integrator, mode, det, args.profile)
+            r = bench(n, args.device, args.steps, args.precision, args.integrator, mode, det, args.profile, args.max_seconds)
             r["roofline_fraction"] = r["achieved_GBps"] * 1e9 / bw
             rows.append(r)
             print(f"N={r['cells']:>8} L={r['L']:>6} P={r['P']} block={r['block']} det={int(r['deterministic'])} steps/s={r['steps_per_s']:10.1f} "

@@ -44,11 +44,11 @@ def rkl2_coefficients(s: int):
 class _Kernels:
     """One specialised build of every stage of an evaluation for a term set, stencil and scalar type."""
 
-    def __init__(self, scalar, terms, nine_point: bool, deterministic: bool, clear: bool = True):
+    def __init__(self, scalar, terms, nine_point: bool, records: int, clear: bool = True):
         self.terms = terms
-        self.clear_tissue, self.tissue_sums, self.tissue_stress = tissue.build(scalar, terms, deterministic)
-        self.free_energy = free_energy.build(scalar, terms, nine_point, deterministic)
-        self.force_and_torque, self.vorticity_torque = forces.build(scalar, terms, nine_point, deterministic)
+        self.clear_tissue, self.tissue_sums, self.tissue_stress = tissue.build(scalar, terms, records)
+        self.free_energy = free_energy.build(scalar, terms, nine_point, records)
+        self.force_and_torque, self.vorticity_torque = forces.build(scalar, terms, nine_point, records)
         self.rate_update = {u: rates.build(scalar, terms, nine_point, u, clear) for u in rates.Update}
 
     def all(self):
@@ -92,11 +92,15 @@ class Stepper:
         self.rows = replicas * Ly  # replicas of one lattice are stacked along y; cells carry their row offset
         self.scalar, self.device = scalar, device
         nine = numerics.stencil == "9pt"
-        self.kernels = _Kernels(scalar, model.terms(), nine, numerics.deterministic)
+        # deterministic mode: each lane of a cell's block makes ceil(P^2 / block) atomic adds per lattice field
+        records = -(-P * P // CUDA_CELL_BLOCK) + 1 if numerics.deterministic else 0
+        self.kernels = _Kernels(scalar, model.terms(), nine, records)
         # output evaluations leave the lattice sums in place for the caller to read
-        self.diagnostic_kernels = _Kernels(scalar, model.terms(diagnostics=True), nine, numerics.deterministic, clear=False)
+        self.diagnostic_kernels = _Kernels(scalar, model.terms(diagnostics=True), nine, records, clear=False)
         self.stage_update = rates.build_stage_update(scalar)
         self.centre_sums, self.recentre, self.shift_patches = patches.build(scalar)
+        self.cos_x, self.sin_x = patches.trig_tables(Lx, scalar, device)
+        self.cos_y, self.sin_y = patches.trig_tables(Ly, scalar, device)
         self.cell_health = checks.build(scalar)
         self.ws = workspace or Workspace(N, P, Lx, self.rows, scalar, device)  # shareable: steppers of one state never overlap
         # per-cell coefficients and zeta per replica: arrays, so that replicas of a batch may differ in them
@@ -117,6 +121,10 @@ class Stepper:
         per_cell = np.concatenate([np.tile(cell_coefficients(m), (n, 1)) for m, n in zip(models, sizes)])
         self.coefficients.assign(per_cell.astype(dtype))
         self.replica_zeta.assign(np.array([m.zeta for m in models], dtype=dtype))
+
+    @property
+    def trig(self):
+        return [self.cos_x, self.sin_x, self.cos_y, self.sin_y]
 
     def launch_per_cell(self, kernel, inputs, outputs):
         """Launch a patch kernel: one block of ``self.block`` lanes per cell, striding over its patch nodes."""
@@ -145,7 +153,7 @@ class Stepper:
         self.launch_per_cell(
             k.rate_update[update],
             [phi, origin, self.Ly, ws.dF, ws.force, ws.torque, ws.omega, self.coefficients, s(1 / m.xi),
-             y0_phi, y0_theta, k1_phi, k1_theta, s(h)],
+             y0_phi, y0_theta, k1_phi, k1_theta, s(h), *self.trig, self.N * self.block],
             [rate_phi, rate_theta, out_phi, out_theta, ws.sum_phi2, ws.sum_phi, ws.Qxx, ws.Qxy, ws.pressure, ws.vx, ws.vy,
              ws.shift, ws.centre],
         )
@@ -163,7 +171,7 @@ class Stepper:
             self.evaluate(phi, theta, origin, U.EULER, h=dt, out=(ws.phi_next, theta))
         else:
             new_phi = self._rkl2_stages(phi, theta, origin)
-            self.launch_per_cell(self.centre_sums, [new_phi, origin, self.Lx, self.Ly], [ws.centre_sums])
+            self.launch_per_cell(self.centre_sums, [new_phi, origin, *self.trig], [ws.centre_sums])
             wp.launch(self.recentre, self.N, [ws.centre_sums, self.Lx, self.Ly, self.P // 2], [origin, ws.shift, ws.centre],
                       device=self.device)
             self.launch_per_cell(self.shift_patches, [new_phi, ws.shift], [phi])
@@ -247,7 +255,7 @@ class Stepper:
             [ws.sxx, ws.sxy, ws.syy],
             device=self.device,
         )
-        self.launch_per_cell(self.centre_sums, [state.phi, state.origin, self.Lx, self.Ly], [ws.centre_sums])
+        self.launch_per_cell(self.centre_sums, [state.phi, state.origin, *self.trig], [ws.centre_sums])
         return ws
 
     def health(self, state: State) -> np.ndarray:
