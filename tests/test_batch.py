@@ -78,3 +78,15 @@ def test_batched_runs_write_the_same_stores_as_runs_alone(tmp_path):
         assert_same_run(alone, store)
     sim, _ = driver.resume(stores[0])  # a finished replica store is an ordinary run store
     assert sim.step_count == 200
+
+
+def test_blow_up_in_a_batch_names_its_replica_and_quotes_its_gamma(device):
+    """Replica 1's gamma makes dt = 0.1 unstable (limit 1/(8 gamma lambda + 4 gamma/lambda) ~ 0.04), replica 0's not."""
+    from warpcell.errors import StabilityError
+
+    batch = warpcell.Simulation.batch([_seeded_with(1, device, 5, 0.03, 0.02, 0.05, 0.05),
+                                       _seeded_with(2, device, 5, 0.03, 0.02, 0.05, 1.5)])
+    with pytest.raises(StabilityError) as err:
+        batch.step(100)
+    msg = str(err.value)
+    assert "replica 1, cell" in msg and "gamma = 1.5" in msg and err.value.cell >= 5

@@ -187,23 +187,24 @@ class Simulation:
                           self.state.Lx, self.state.Ly, self.scalar, self.device, workspace=self.stepper.ws,
                           replicas=self.state.replicas)
         passive.set_replica_models([m.passive() for m in self.replica_models], self.replica_sizes)
-        self._advance(passive, steps, passive.model)
+        self._advance(passive, steps, [m.passive() for m in self.replica_models])
         self.state.step, self.state.time = 0, 0.0
         self._diag_cache = None
 
     # -- time stepping -------------------------------------------------------------------------
     def step(self, n: int = 1) -> None:
         """Advance n time steps, checking the cells' health every ``check_every`` steps and at the end."""
-        self._advance(self.stepper, int(n), self.model)
+        self._advance(self.stepper, int(n), self.replica_models)
 
-    def _advance(self, stepper: Stepper, n: int, model: ModelParameters) -> None:
+    def _advance(self, stepper: Stepper, n: int, models: list[ModelParameters]) -> None:
         every = self.numerics.check_every
         while n > 0:
             k = min(n, every - self.state.step % every)
             stepper.step(self.state, k)
             n -= k
             if self.state.step % every == 0 or n == 0:
-                diagnose_health(stepper.health(self.state), model, self.numerics, self.state.step, self.state.time)
+                diagnose_health(stepper.health(self.state), models, self.replica_sizes, self.numerics,
+                                self.state.step, self.state.time)
         self._diag_cache = None
 
     def add_callback(self, callback: Callable[["Simulation"], Any], every: int) -> None:
