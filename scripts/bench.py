@@ -118,7 +118,7 @@ def bench_replicas(n_replicas: int, device: str, steps: int, precision: str, int
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--device", default="auto")
-    ap.add_argument("--cells", type=int, nargs="+", default=[896])
+    ap.add_argument("--cells", type=int, nargs="*", default=[896])
     ap.add_argument("--steps", type=int, default=200, help="steps per scene (in tens; fewer if --max-seconds pass first)")
     ap.add_argument("--max-seconds", type=float, default=10.0, help="stop timing a scene after this long (at least 10 steps)")
     ap.add_argument("--precision", default="float32")
@@ -150,7 +150,7 @@ def main(argv=None):
         r = bench_replicas(args.replicas, args.device, args.steps, args.precision, args.integrator)
         print(f"replicas={r['replicas']} alone {r['alone_replica_steps_per_s']:.1f} replica-steps/s, batched "
               f"{r['batched_replica_steps_per_s']:.1f} replica-steps/s: {r['speedup']:.2f}x", flush=True)
-    if args.csv:
+    if args.csv and rows:
         with open(args.csv, "w", newline="") as f:
             w = csv.DictWriter(f, fieldnames=list(rows[0]))
             w.writeheader()
@@ -159,4 +159,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(main() and 0)
+    main()

@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
-# One device-tool call: the engine's tests on CUDA (correctness first), then the throughput benchmark.
-# Expects warp-lang and zarr in /tmp/site (../shared/gpu/stage-wheels.sh); writes logs to $OUT.
+# One device-tool call: the engine's tests on CUDA (correctness first), then the benchmarks, most
+# important first (a call that runs out of time still returns what finished; logs go to $OUT).
+# Expects warp-lang and zarr in /tmp/site (../shared/gpu/stage-wheels.sh).
 # There is no pip install there: /tmp/pkg mirrors the installed layout (kernels/ -> warpcell/kernels).
+# Knobs (environment): NO_TESTS, TEST_TIMEOUT, CELLS, STEPS, DET (off|on|both), PROFILE, BLOCK,
+# RESTART (t_run of scripts/restart_identity.py), PAPER_RUN, REPLICAS, BIG_CELLS, BLOCK_SWEEP.
 set -o pipefail
 OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"
 rm -rf /tmp/pkg && mkdir -p /tmp/pkg && cp -r warpcell tests scripts pyproject.toml /tmp/pkg/ && cp -r kernels /tmp/pkg/warpcell/kernels
@@ -10,13 +13,18 @@ export PYTHONPATH=/tmp/site:/tmp/pkg PYTHONUNBUFFERED=1
 nvidia-smi --query-gpu=name,memory.total,driver_version,clocks.max.sm --format=csv
 [ -n "$NO_TESTS" ] || WARPCELL_TEST_DEVICE=cuda timeout "${TEST_TIMEOUT:-300}" python3 -m pytest -q -p no:cacheprovider \
   tests/test_reference.py tests/test_physics.py tests/test_stability.py tests/test_batch.py tests/test_determinism.py 2>&1 | tee "$OUT/cuda_tests.log"
-python3 scripts/bench.py --device cuda --cells ${CELLS:-896 3584 14336 57344} --steps "${STEPS:-500}" ${BLOCK:+--block $BLOCK} \
-  --replicas "${REPLICAS:-0}" --deterministic "${DET:-off}" ${PROFILE:+--profile} --csv "$OUT/bench.csv" 2>&1 | tee "$OUT/bench.log"
-if [ -n "$RESTART" ]; then  # kill -9 + resume vs straight runs, both modes (scripts/restart_identity.py)
-  for det in "" --deterministic; do python3 scripts/restart_identity.py --scene paper --t-run "$RESTART" --device cuda $det; done 2>&1 | grep -v "^warpcell: .*cells on\|^warpcell: done\|^warpcell: resuming" | tee "$OUT/restart.log"
+bench() { python3 scripts/bench.py --device cuda --steps "${STEPS:-500}" "$@"; }
+bench --cells ${CELLS:-896 3584 14336 57344} ${BLOCK:+--block $BLOCK} --deterministic "${DET:-off}" ${PROFILE:+--profile} \
+  --csv "$OUT/bench.csv" 2>&1 | tee "$OUT/bench.log"
+if [ -n "$RESTART" ]; then  # kill -9 + resume vs straight runs, both modes
+  for det in "" --deterministic; do python3 scripts/restart_identity.py --scene paper --t-run "$RESTART" --device cuda $det; done 2>&1 \
+    | grep -v "^warpcell: .*cells on\|^warpcell: done\|^warpcell: resuming" | tee "$OUT/restart.log"
 fi
 if [ -n "$PAPER_RUN" ]; then  # the paper scene end to end through the CLI, output included (issue 7's 5 s target)
   TIMEFORMAT="paper scene, full run through the CLI: %R s wall"
   { time python3 -m warpcell run paper --out /tmp/paper.zarr --device cuda --overwrite --quiet ; } 2>&1 | tee "$OUT/paper_run.log"
   du -sh /tmp/paper.zarr | tee -a "$OUT/paper_run.log"
 fi
+[ -z "$REPLICAS" ] || bench --cells --replicas "$REPLICAS" 2>&1 | tee "$OUT/replicas.log"
+[ -z "$BIG_CELLS" ] || bench --cells $BIG_CELLS ${PROFILE:+--profile} --max-seconds 5 --csv "$OUT/bench_big.csv" 2>&1 | tee "$OUT/bench_big.log"
+[ -z "$BLOCK_SWEEP" ] || bench --cells 896 14336 --block $BLOCK_SWEEP --csv "$OUT/bench_block.csv" 2>&1 | tee "$OUT/bench_block.log"
