@@ -35,7 +35,6 @@ import numpy as np
 import warp as wp
 
 wp.config.log_level = 30
-wp.config.quiet = True
 
 import warpcell  # noqa: E402
 

@@ -159,7 +159,6 @@ def _job(args):
     import warp as wp
 
     wp.config.log_level = 30
-    wp.config.quiet = True
     kind, scene, params, integrator, stencil, dtype, T, rtol = args
     row = find_limit(scene, params, integrator, stencil, dtype, T, rtol)
     row["sweep"] = kind

@@ -109,7 +109,8 @@ class Stepper:
         if numerics.integrator == "rkl2" and not hasattr(self.ws, "phi_third"):  # a third stage buffer
             self.ws.phi_third = wp.zeros_like(self.ws.phi_star)
             self.ws.theta_next, self.ws.theta_third = wp.zeros_like(self.ws.theta_star), wp.zeros_like(self.ws.theta_star)
-        # One block per cell (a single thread per cell on the serial CPU device, where threads are costly).
+        # One block per cell (a single thread per cell on the serial CPU device, where threads are costly);
+        # deterministic mode sizes its buffers for this default.
         self.block = 1 if device.is_cpu else CUDA_CELL_BLOCK
         self._graphs = {}  # steps per graph -> CUDA graph, for self._graph_state
         self._graph_state = None
