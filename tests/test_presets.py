@@ -27,3 +27,14 @@ def test_preset_keeps_cells_intact(device, name, overrides, t_run):
     assert area.min() > 0.3, area.min()  # compressed cells sit at ~0.5-0.66 A0 (MODEL.md §7)
     assert area.max() < 1.2
     assert phi_max.min() > 0.9  # a bulk where phi ~ 1 in every cell: nothing dissolved
+
+
+@pytest.mark.slow
+def test_paper_preset_keeps_every_cell_past_the_mu3_extrusion(device):
+    """The full paper scene past t = 632, where mu = 3 squeezed a cell out (slow: ~25 min on the CPU,
+    seconds on CUDA: WARPCELL_TEST_DEVICE=cuda pytest -m slow tests/test_presets.py)."""
+    scene = apply_overrides(load_preset("paper"), [f"run.device={device}"])
+    sim = driver.build_simulation(scene)
+    sim.step(round(1000.0 / scene["numerics"]["dt"]))
+    area, phi_max = _intact(sim)
+    assert area.min() > 0.3 and phi_max.min() > 0.9, (area.min(), phi_max.min())
