@@ -14,7 +14,7 @@ from enum import Enum
 
 import warp as wp
 
-from . import patches, stencil
+from . import patches, stencil, tissue
 from .stencil import cell_and_lane, patch_node, wrap_once
 from .terms import Terms
 
@@ -42,6 +42,7 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool):
     """The fused rate-and-update kernel of one term set and update; ``clear`` zeroes the lattice sums."""
     _, _, gradient, _ = stencil.build(scalar, nine_point)
     centre_terms, recentre_cell = patches.build_centre(scalar)
+    clear_sums = tissue.build_clear(scalar, terms)
     moves = terms.force
     vec4 = wp.types.vector(length=4, dtype=scalar)
 
@@ -110,21 +111,9 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool):
         if wp.static(clear):
             # every read of the lattice sums in this evaluation is done: zero them for the next one,
             # site by site over the whole lattice (a patch-node clear would write each site ~P^2 N / L^2 times)
-            zero = scalar(0.0)
             for k in range(wp.tid(), sum_phi2.shape[0] * Lx, n_threads):
                 y = k // Lx
-                x = k - y * Lx
-                sum_phi2[y, x] = zero
-                if wp.static(terms.nematic):
-                    Qxx[y, x] = zero
-                    Qxy[y, x] = zero
-                if wp.static(terms.diagnostics):
-                    sum_phi[y, x] = zero
-                if wp.static(terms.repulsion):
-                    pressure[y, x] = zero
-                if wp.static(terms.vorticity_torque):
-                    vx[y, x] = zero
-                    vy[y, x] = zero
+                clear_sums(y, k - y * Lx, sum_phi2, sum_phi, Qxx, Qxy, pressure, vx, vy)
         if wp.static(update.ends_step):
             # after the reduction every lane is past its loop: lane 0 may move this cell's origin
             s0 = wp.tile_sum(wp.tile(sums[0]))

@@ -15,8 +15,41 @@ from .terms import Terms, module_options
 
 
 @functools.cache
+def build_clear(scalar, terms: Terms):
+    """clear_sums(y, x, ...): zero, at one lattice site, every accumulator this term set uses."""
+
+    @wp.func
+    def clear_sums(
+        y: int,
+        x: int,
+        sum_phi2: wp.array2d(dtype=scalar),
+        sum_phi: wp.array2d(dtype=scalar),
+        Qxx: wp.array2d(dtype=scalar),
+        Qxy: wp.array2d(dtype=scalar),
+        pressure: wp.array2d(dtype=scalar),
+        vx: wp.array2d(dtype=scalar),
+        vy: wp.array2d(dtype=scalar),
+    ):
+        zero = scalar(0.0)
+        sum_phi2[y, x] = zero
+        if wp.static(terms.nematic):
+            Qxx[y, x] = zero
+            Qxy[y, x] = zero
+        if wp.static(terms.diagnostics):
+            sum_phi[y, x] = zero
+        if wp.static(terms.repulsion):
+            pressure[y, x] = zero
+        if wp.static(terms.vorticity_torque):
+            vx[y, x] = zero
+            vy[y, x] = zero
+
+    return clear_sums
+
+
+@functools.cache
 def build(scalar, terms: Terms, deterministic_records: int = 0):
     options = module_options(deterministic_records)
+    clear_sums = build_clear(scalar, terms)
 
     @wp.kernel(module="unique", module_options=options)
     def tissue_sums(
@@ -66,18 +99,7 @@ def build(scalar, terms: Terms, deterministic_records: int = 0):
     ):
         """Zero every lattice accumulator this term set uses, in one launch instead of one memset each."""
         y, x = wp.tid()
-        zero = scalar(0.0)
-        sum_phi2[y, x] = zero
-        if wp.static(terms.nematic):
-            Qxx[y, x] = zero
-            Qxy[y, x] = zero
-        if wp.static(terms.diagnostics):
-            sum_phi[y, x] = zero
-        if wp.static(terms.repulsion):
-            pressure[y, x] = zero
-        if wp.static(terms.vorticity_torque):
-            vx[y, x] = zero
-            vy[y, x] = zero
+        clear_sums(y, x, sum_phi2, sum_phi, Qxx, Qxy, pressure, vx, vy)
 
     @wp.kernel(module="unique", module_options=options)
     def tissue_stress(

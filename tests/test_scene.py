@@ -63,7 +63,7 @@ def test_preset_values():
     assert b["model"]["zeta"] > 0 > sp["model"]["zeta"]
     assert b["lattice"] == {"Lx": 64, "Ly": 64} and not b["cells"]["random_angles"]
     assert p["lattice"] == {"Lx": 400, "Ly": 400} and p["cells"]["N"] == 896
-    assert p["model"] == dict(R=8.0, **{"lambda": 4.0}, gamma=0.05, mu=3.0, kappa=0.2, xi=1.0,
+    assert p["model"] == dict(R=8.0, **{"lambda": 4.0}, gamma=0.05, mu=10.0, kappa=0.2, xi=1.0,
                               zeta=0.01, K=2e-5, J=4e-3)
     assert p["run"]["t_relax"] == 200.0 and p["run"]["t_run"] == 15000.0
 
