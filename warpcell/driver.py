@@ -59,7 +59,7 @@ def start(scene: dict, store: str, *, device: str | None = None, overwrite: bool
     writer = TrajectoryWriter.create(store, sim.state.Lx, sim.state.Ly, sim.n_cells,
                                      {"scene": scene},
                                      dtype=scene["numerics"]["precision"], overwrite=overwrite)
-    TrajectoryOutput(writer)(sim)
+    TrajectoryOutput(writer, background=False)(sim)
     Checkpointer(os.path.join(store, "checkpoints"), scene)(sim)
     attach_outputs(sim, scene, writer, store, progress)
     return sim
@@ -111,6 +111,7 @@ def run_to_end(sim: Simulation, scene: dict) -> bool:
 
 def write_checkpoints(sim: Simulation) -> None:
     """Checkpoint now, through every checkpointing callback of ``sim`` (one per store)."""
+    sim.flush_outputs()
     for _, callback in sim.callbacks:
         if getattr(callback, "checkpoints", False):
             callback(sim)

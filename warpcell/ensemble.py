@@ -56,6 +56,11 @@ class EachReplica:
         for callback, view in zip(self.callbacks, self.views):
             callback(view)
 
+    def flush(self) -> None:
+        for callback in self.callbacks:
+            if hasattr(callback, "flush"):
+                callback.flush()
+
 
 OWN = ("zeta", "K", "J", "gamma")  # coefficients a replica may have of its own (``Simulation.batch``)
 
@@ -95,6 +100,7 @@ def start_batch(scenes: list[dict], stores: list[str], *, device: str | None = N
     frames = EachReplica([TrajectoryOutput(w) for w in writers], views)
     checkpoints = EachReplica([Checkpointer(os.path.join(store, "checkpoints"), s) for s, store in zip(scenes, stores)], views)
     frames(batch)
+    frames.flush()  # frame 0 of every store before its checkpoint 0
     checkpoints(batch)
     batch.add_callback(frames, steps_of(first, first["output"]["frame_every"], "output.frame_every"))
     batch.add_callback(checkpoints, steps_of(first, first["output"]["checkpoint_every"], "output.checkpoint_every"))

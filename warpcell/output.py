@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import sys
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 from warpcell import __version__
 from warpcell.checkpoint import save_checkpoint
@@ -11,15 +12,38 @@ from warpcell.trajectory import TrajectoryWriter
 
 
 class TrajectoryOutput:
-    """Appends the tissue fields and per-cell series of the current (checked) state as one frame."""
+    """Appends the tissue fields and per-cell series of the current (checked) state as one frame.
 
-    def __init__(self, writer: TrajectoryWriter):
+    The frame is copied off the device at once; with ``background`` (the default) a writer thread
+    compresses and stores it while the simulation steps on, at most ``MAX_PENDING`` frames behind.
+    ``flush`` waits for them: ``Simulation.run`` flushes before every checkpoint (so a checkpoint
+    never names a step whose frames are not in the store) and when it returns or raises.
+    """
+
+    MAX_PENDING = 2
+
+    def __init__(self, writer: TrajectoryWriter, background: bool = True):
         self.writer = writer
+        self.last_step = writer.last_step  # read here, not from the writer a thread may be using
+        self._pool = ThreadPoolExecutor(1, thread_name_prefix="warpcell-frames") if background else None
+        self._pending = []
 
     def __call__(self, sim) -> None:
-        if self.writer.last_step == sim.step_count:
+        if self.last_step == sim.step_count:
             return  # this step's frame is already there (a resumed run starts on it)
-        self.writer.append(sim.time, sim.step_count, sim.tissue_fields(), sim.cell_series())
+        frame = (sim.time, sim.step_count, sim.tissue_fields(), sim.cell_series())
+        self.last_step = sim.step_count
+        if self._pool is None:
+            self.writer.append(*frame)
+            return
+        self._pending.append(self._pool.submit(self.writer.append, *frame))
+        while len(self._pending) > self.MAX_PENDING or (self._pending and self._pending[0].done()):
+            self._pending.pop(0).result()  # re-raises a failed write here, in the simulation's thread
+
+    def flush(self) -> None:
+        """Wait until every frame handed over is in the store (re-raising a failed write)."""
+        while self._pending:
+            self._pending.pop(0).result()
 
 
 class Checkpointer:

@@ -218,16 +218,27 @@ class Simulation:
         ``stop()`` is asked at every check boundary; returns False if it stopped the run early."""
         target = self.state.step + int(steps)
         every = self.numerics.check_every
-        while self.state.step < target:
-            step = self.state.step
-            nxt = min([target, step + every - step % every] + [step + e - step % e for e, _ in self.callbacks])
-            self.step(nxt - step)
-            for e, callback in self.callbacks:
-                if self.state.step % e == 0:
-                    callback(self)
-            if stop is not None and stop():
-                return False
-        return True
+        try:
+            while self.state.step < target:
+                step = self.state.step
+                nxt = min([target, step + every - step % every] + [step + e - step % e for e, _ in self.callbacks])
+                self.step(nxt - step)
+                for e, callback in self.callbacks:
+                    if self.state.step % e == 0:
+                        if getattr(callback, "checkpoints", False):
+                            self.flush_outputs()  # the frames up to this step are stored before it is checkpointed
+                        callback(self)
+                if stop is not None and stop():
+                    return False
+            return True
+        finally:
+            self.flush_outputs()  # also after a blow-up: the frames before it are kept
+
+    def flush_outputs(self) -> None:
+        """Wait for every callback that writes in the background (``TrajectoryOutput``) to finish."""
+        for _, callback in self.callbacks:
+            if hasattr(callback, "flush"):
+                callback.flush()
 
     def checkpoint_arrays(self) -> dict[str, np.ndarray]:
         """Everything that evolves: with the scene, enough to continue bit-for-bit (``from_patches``)."""
