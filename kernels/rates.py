@@ -3,10 +3,10 @@
 The last kernel of an evaluation: per patch node d phi_i/dt = -dF/dphi_i - v_i . grad phi_i, and on
 lane 0 of each cell d theta_i/dt = K tau_i + J omega_i, combined at once into the integrator's
 update (``Update``), so a stage's rate never makes a round trip through memory unless a later stage
-needs it. It also zeroes the lattice accumulators at its patch nodes (every read of them in this
-evaluation is done; the threads stride over the whole lattice), so the next evaluation needs no
-clearing launch, and, when it writes the new
-state of a full step, it sums the centre of mass and recentres the patch (MODEL.md §3).
+needs it. It also zeroes the lattice accumulators (every read of them in this evaluation is done;
+the threads stride over the whole lattice, once per site), so the next evaluation needs no clearing
+launch, and, when it writes the new state of a full step, it sums the centre of mass and
+recentres the patch (MODEL.md §3).
 """
 
 import functools
