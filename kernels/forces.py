@@ -7,7 +7,7 @@ import functools
 import warp as wp
 
 from . import stencil
-from .stencil import cell_and_lane, patch_node, wrap_once
+from .stencil import cell_and_lane, lattice_site, patch_node
 from .terms import Terms, module_options
 
 
@@ -46,8 +46,7 @@ def build(scalar, terms: Terms, nine_point: bool, deterministic_records: int = 0
         tq = scalar(0.0)
         for j in range(lane, P * P, block):
             r, c = patch_node(j, P)
-            y = origin[i, 2] + wrap_once(origin[i, 1] + r, Ly)
-            x = wrap_once(origin[i, 0] + c, Lx)
+            y, x = lattice_site(origin, i, r, c, Lx, Ly)
             if wp.static(terms.force):
                 g = gradient(phi, i, r, c)
                 if wp.static(terms.repulsion):
@@ -73,8 +72,7 @@ def build(scalar, terms: Terms, nine_point: bool, deterministic_records: int = 0
                 for j in range(lane, P * P, block):
                     r, c = patch_node(j, P)
                     p = phi[i, r, c]
-                    y = origin[i, 2] + wrap_once(origin[i, 1] + r, Ly)
-                    x = wrap_once(origin[i, 0] + c, Lx)
+                    y, x = lattice_site(origin, i, r, c, Lx, Ly)
                     wp.atomic_add(vx, y, x, p * ux)
                     wp.atomic_add(vy, y, x, p * uy)
         if wp.static(terms.torque):
@@ -99,8 +97,7 @@ def build(scalar, terms: Terms, nine_point: bool, deterministic_records: int = 0
         w = scalar(0.0)
         for j in range(lane, P * P, block):
             r, c = patch_node(j, P)
-            y = origin[i, 2] + wrap_once(origin[i, 1] + r, Ly)
-            x = wrap_once(origin[i, 0] + c, Lx)
+            y, x = lattice_site(origin, i, r, c, Lx, Ly)
             g = gradient(phi, i, r, c)
             w += vx[y, x] * g[1] - vy[y, x] * g[0]
         sw = wp.tile_sum(wp.tile(w))

@@ -5,7 +5,7 @@ import functools
 import warp as wp
 
 from . import stencil
-from .stencil import cell_and_lane, patch_node, wrap_once
+from .stencil import cell_and_lane, lattice_site, patch_node
 from .terms import Terms, module_options
 
 
@@ -46,8 +46,7 @@ def build(scalar, terms: Terms, nine_point: bool, deterministic_records: int = 0
             if wp.static(terms.area):
                 d = d - area_term * p
             if wp.static(terms.repulsion):
-                y = origin[i, 2] + wrap_once(origin[i, 1] + r, Ly)
-                x = wrap_once(origin[i, 0] + c, Lx)
+                y, x = lattice_site(origin, i, r, c, Lx, Ly)
                 rep = rep_coef * p * (sum_phi2[y, x] - p * p)
                 d = d + rep
                 wp.atomic_add(pressure, y, x, p * rep)

@@ -30,6 +30,12 @@ def cell_and_lane(tid: int, block: int):
 
 
 @wp.func
+def lattice_site(origin: wp.array2d(dtype=wp.int32), i: int, r: int, c: int, Lx: int, Ly: int):
+    """Row and column on the (stacked) lattice of node (r, c) of cell i's patch: origin (x0, y0, row0)."""
+    return origin[i, 2] + wrap_once(origin[i, 1] + r, Ly), wrap_once(origin[i, 0] + c, Lx)
+
+
+@wp.func
 def patch_node(j: int, P: int):
     """Row and column of the j-th node of a P x P patch (row-major): lanes stride over j."""
     r = j // P

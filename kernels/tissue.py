@@ -10,7 +10,7 @@ import functools
 
 import warp as wp
 
-from .stencil import cell_and_lane, patch_node, wrap_once
+from .stencil import cell_and_lane, lattice_site, patch_node
 from .terms import Terms, module_options
 
 
@@ -74,8 +74,7 @@ def build(scalar, terms: Terms, deterministic_records: int = 0):
         for j in range(lane, P * P, block):
             r, c = patch_node(j, P)
             p = phi[i, r, c]
-            y = origin[i, 2] + wrap_once(origin[i, 1] + r, Ly)
-            x = wrap_once(origin[i, 0] + c, Lx)
+            y, x = lattice_site(origin, i, r, c, Lx, Ly)
             wp.atomic_add(sum_phi2, y, x, p * p)
             if wp.static(terms.nematic):
                 wp.atomic_add(Qxx, y, x, p * c2)
