@@ -196,6 +196,12 @@ def write_csv(path, rows, header_comment: str | None = None):
     return path
 
 
+def print_rows(rows, skip=("status",)):
+    """The summary rows on stdout, floats rounded to 4 places, without the keys in ``skip``."""
+    for row in rows:
+        print({k: (round(v, 4) if isinstance(v, float) else v) for k, v in row.items() if k not in skip})
+
+
 def read_csv(path):
     with open(path) as f:
         lines = [line for line in f if not line.startswith("#")]

@@ -193,8 +193,7 @@ def main(argv=None):
         if a.get_legend_handles_labels()[0]:
             a.legend(fontsize=6)
     common.save(fig, out / "fig5_defects.png")
-    for row in summary:
-        print({k: (round(v, 4) if isinstance(v, float) else v) for k, v in row.items() if k != "status"})
+    common.print_rows(summary)
     return out
 
 

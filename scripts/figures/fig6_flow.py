@@ -103,8 +103,7 @@ def main(argv=None):
     for a in ax.ravel():
         a.legend(fontsize=6)
     common.save(fig, out / "fig6_flow.png")
-    for row in rows:
-        print({k: (round(v, 4) if isinstance(v, float) else v) for k, v in row.items() if k != "status"})
+    common.print_rows(rows)
     return out
 
 

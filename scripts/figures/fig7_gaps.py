@@ -107,8 +107,7 @@ def main(argv=None):
     for a in ax[0, 2:]:
         a.legend(fontsize=6)
     common.save(fig, out / "fig7_gaps.png")
-    for row in rows:
-        print({k: (round(v, 4) if isinstance(v, float) else v) for k, v in row.items()})
+    common.print_rows(rows, skip=())  # a dissolved run says so
     return out
 
 
