@@ -15,7 +15,7 @@ from enum import Enum
 import warp as wp
 
 from . import patches, stencil, tissue
-from .stencil import cell_and_lane, patch_node, wrap_once
+from .stencil import cell_and_lane, patch_node
 from .terms import Terms
 
 

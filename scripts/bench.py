@@ -9,10 +9,8 @@ from __future__ import annotations
 import argparse
 import csv
 import math
-import sys
 import time
 
-import numpy as np
 import warp as wp
 
 wp.config.log_level = 30  # warnings only: no init banner or module-load lines

@@ -39,7 +39,7 @@ from itertools import product
 from typing import Any, Callable, Iterable
 
 from .errors import SceneError, StabilityError, StoreError, WarpcellError
-from .scene import SCHEMA, SWEEP_SECTION, validate_scene
+from .scene import SWEEP_SECTION, validate_scene
 
 __all__ = [
     "Run",
