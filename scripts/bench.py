@@ -17,11 +17,13 @@ wp.config.log_level = 30  # warnings only: no init banner or module-load lines
 
 import warpcell  # noqa: E402
 from warpcell.device import resolve_device  # noqa: E402
+from warpcell.scene import load_preset  # noqa: E402
 
 RANDOM_MAX = 60000  # larger scenes start from the triangular lattice
-# the paper preset (warpcell/scenes/paper.toml; mu = 3 in the rows of 2026-12-13: same kernels, same cost)
-PAPER = {"R": 8.0, "lambda": 4.0, "gamma": 0.05, "mu": 10.0, "kappa": 0.2, "xi": 1.0,
-         "zeta": 0.01, "K": 2e-5, "J": 4e-3, "dt": 0.2}
+# the paper preset's model and dt, read from warpcell/scenes/paper.toml (its mu was 3 in the rows of
+# 2026-12-13: same kernels, same cost)
+_PRESET = load_preset("paper")
+PAPER = {**_PRESET["model"], "dt": _PRESET["numerics"]["dt"]}
 
 
 def copy_bandwidth(device, nbytes=1 << 30) -> float:
