@@ -4,10 +4,12 @@ import functools
 
 import warp as wp
 
+from .terms import module_options
+
 
 @functools.cache
 def build(scalar):
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options=module_options())
     def cell_health(
         phi: wp.array3d(dtype=scalar),
         theta: wp.array(dtype=scalar),

@@ -1,4 +1,5 @@
-"""Per-cell integrals over the patch: interface force F_i, alignment torque tau_i, vorticity torque omega_i.
+"""Per-cell integrals over the patch: interface force F_i and alignment torque tau_i, and the tissue
+velocity they make (the vorticity torque omega_i that reads it is summed in ``kernels/rates.py``).
 
 One block of ``block`` threads per cell, reduced with ``wp.tile_sum`` (see ``kernels/tissue.py``)."""
 
@@ -14,6 +15,7 @@ from .terms import Terms, module_options
 @functools.cache
 def build(scalar, terms: Terms, nine_point: bool, deterministic_records: int = 0):
     _, _, gradient, _ = stencil.build(scalar, nine_point)
+    vec3 = wp.types.vector(length=3, dtype=scalar)
 
     @wp.kernel(module="unique", module_options=module_options(deterministic_records))
     def force_and_torque(
@@ -60,48 +62,22 @@ def build(scalar, terms: Terms, nine_point: bool, deterministic_records: int = 0
                     fy += zeta * (qxy * g[0] - qxx * g[1])
             if wp.static(terms.torque):
                 tq += phi[i, r, c] * (c2 * Qxy[y, x] - s2 * Qxx[y, x])
-        if wp.static(terms.force):
-            sx = wp.tile_sum(wp.tile(fx))
-            sy = wp.tile_sum(wp.tile(fy))
+        if wp.static(terms.force or terms.torque):
+            total = wp.tile_sum(wp.tile(vec3(fx, fy, tq), preserve_type=True))[0]  # every lane holds the block's sums
             if lane == 0:
-                force[i, 0] = sx[0]
-                force[i, 1] = sy[0]
-            if wp.static(terms.vorticity_torque):
-                ux = sx[0] * inv_xi  # every lane holds the block's sum
-                uy = sy[0] * inv_xi
+                if wp.static(terms.force):
+                    force[i, 0] = total[0]
+                    force[i, 1] = total[1]
+                if wp.static(terms.torque):
+                    torque[i] = total[2] * inv_lambda
+            if wp.static(terms.force and terms.vorticity_torque):
+                ux = total[0] * inv_xi
+                uy = total[1] * inv_xi
                 for j in range(lane, P * P, block):
                     r, c = patch_node(j, P)
                     p = phi[i, r, c]
                     y, x = lattice_site(origin, i, r, c, Lx, Ly)
                     wp.atomic_add(vx, y, x, p * ux)
                     wp.atomic_add(vy, y, x, p * uy)
-        if wp.static(terms.torque):
-            st = wp.tile_sum(wp.tile(tq))
-            if lane == 0:
-                torque[i] = st[0] * inv_lambda
 
-    @wp.kernel(module="unique")
-    def vorticity_torque(
-        phi: wp.array3d(dtype=scalar),
-        origin: wp.array2d(dtype=wp.int32),
-        Ly: int,
-        vx: wp.array2d(dtype=scalar),
-        vy: wp.array2d(dtype=scalar),
-        block: int,
-        omega: wp.array(dtype=scalar),
-    ):
-        """omega_i = sum (v_x d_y phi_i - v_y d_x phi_i): the tissue vorticity seen by cell i (one block per cell)."""
-        i, lane = cell_and_lane(wp.tid(), block)
-        P = phi.shape[1]
-        Lx = vx.shape[1]
-        w = scalar(0.0)
-        for j in range(lane, P * P, block):
-            r, c = patch_node(j, P)
-            y, x = lattice_site(origin, i, r, c, Lx, Ly)
-            g = gradient(phi, i, r, c)
-            w += vx[y, x] * g[1] - vy[y, x] * g[0]
-        sw = wp.tile_sum(wp.tile(w))
-        if lane == 0:
-            omega[i] = sw[0]
-
-    return force_and_torque, vorticity_torque
+    return force_and_torque

@@ -1,8 +1,8 @@
 """Moving patches: circular-mean centre of mass and whole-node shifts after each full step (MODEL.md §3).
 
-Euler and Heun sum the centre of mass inside their last rate kernel (``kernels/rates.py``);
-RKL2 and the output path use ``centre_sums`` and ``recentre`` here. Both share the functions of
-``build_centre``, so both move patches by the same arithmetic.
+Euler and Heun sum the centre of mass and shift the patch inside their last rate kernel
+(``kernels/rates.py``); RKL2 and the output path use ``centre_sums``, ``recentre`` and ``shift_patches``
+here. Both share the functions of ``build_centre``, so both move patches by the same arithmetic.
 """
 
 import functools
@@ -11,6 +11,7 @@ import numpy as np
 import warp as wp
 
 from .stencil import cell_and_lane, patch_node, wrap, wrap_once
+from .terms import module_options
 
 
 def trig_tables(n: int, scalar, device):
@@ -21,7 +22,8 @@ def trig_tables(n: int, scalar, device):
 
 @functools.cache
 def build_centre(scalar):
-    """centre_terms: a node's contribution to the periodic-mean sums; recentre_cell: origin from the sums."""
+    """centre_terms: a node's contribution to the periodic-mean sums; recentre_cell: origin from the sums;
+    shifted: a node of the moved patch."""
     vec4 = wp.types.vector(length=4, dtype=scalar)
     two_pi = wp.constant(scalar(6.283185307179586))
 
@@ -42,50 +44,44 @@ def build_centre(scalar):
         return vec4(p * cos_x[xi], p * sin_x[xi], p * cos_y[yi], p * sin_y[yi])
 
     @wp.func
-    def recentre_cell(
-        i: int,
-        scx: scalar,
-        ssx: scalar,
-        scy: scalar,
-        ssy: scalar,
-        Lx: int,
-        Ly: int,
-        half: int,
-        origin: wp.array2d(dtype=wp.int32),
-        shift: wp.array2d(dtype=wp.int32),
-        centre: wp.array2d(dtype=scalar),
-    ):
-        """New centre, nearest node, patch origin and the whole-node shift that takes the patch there."""
+    def recentre_cell(scx: scalar, ssx: scalar, scy: scalar, ssy: scalar, x0: int, y0: int, Lx: int, Ly: int, half: int):
+        """From the sums and the old origin (x0, y0): the new centre (cx, cy), its patch origin (ox, oy) and
+        the whole-node shift (dx, dy) that takes the patch there. Pure, so every lane of a block may call it."""
         cx = wp.atan2(ssx, scx) * scalar(Lx) / two_pi
         cy = wp.atan2(ssy, scy) * scalar(Ly) / two_pi
         if cx < scalar(0.0):
             cx = cx + scalar(Lx)
         if cy < scalar(0.0):
             cy = cy + scalar(Ly)
-        centre[i, 0] = cx
-        centre[i, 1] = cy
         ox = wrap(int(wp.floor(cx + scalar(0.5))) - half, Lx)
         oy = wrap(int(wp.floor(cy + scalar(0.5))) - half, Ly)
-        dx = wrap(ox - origin[i, 0], Lx)
-        dy = wrap(oy - origin[i, 1], Ly)
+        dx = wrap(ox - x0, Lx)
+        dy = wrap(oy - y0, Ly)
         if dx > Lx // 2:
             dx = dx - Lx
         if dy > Ly // 2:
             dy = dy - Ly
-        shift[i, 0] = dx
-        shift[i, 1] = dy
-        origin[i, 0] = ox
-        origin[i, 1] = oy
+        return cx, cy, ox, oy, dx, dy
 
-    return centre_terms, recentre_cell
+    @wp.func
+    def shifted(src: wp.array3d(dtype=scalar), i: int, r: int, c: int, dx: int, dy: int) -> scalar:
+        """Node (r, c) of the patch moved by (dx, dy): src[r + dy, c + dx], 0 where that lies off the patch."""
+        P = src.shape[1]
+        rs = r + dy
+        cs = c + dx
+        if rs >= 0 and rs < P and cs >= 0 and cs < P:
+            return src[i, rs, cs]
+        return scalar(0.0)
+
+    return centre_terms, recentre_cell, shifted
 
 
 @functools.cache
 def build(scalar):
-    centre_terms, recentre_cell = build_centre(scalar)
+    centre_terms, recentre_cell, shifted = build_centre(scalar)
     vec4 = wp.types.vector(length=4, dtype=scalar)
 
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options=module_options())
     def centre_sums(
         phi: wp.array3d(dtype=scalar),
         origin: wp.array2d(dtype=wp.int32),
@@ -103,17 +99,12 @@ def build(scalar):
         for j in range(lane, P * P, block):
             r, c = patch_node(j, P)
             s += centre_terms(phi[i, r, c], origin[i, 0] + c, origin[i, 1] + r, cos_x, sin_x, cos_y, sin_y)
-        t0 = wp.tile_sum(wp.tile(s[0]))
-        t1 = wp.tile_sum(wp.tile(s[1]))
-        t2 = wp.tile_sum(wp.tile(s[2]))
-        t3 = wp.tile_sum(wp.tile(s[3]))
+        t = wp.tile_sum(wp.tile(s, preserve_type=True))[0]
         if lane == 0:
-            sums[i, 0] = t0[0]
-            sums[i, 1] = t1[0]
-            sums[i, 2] = t2[0]
-            sums[i, 3] = t3[0]
+            for k in range(4):
+                sums[i, k] = t[k]
 
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options=module_options())
     def recentre(
         sums: wp.array2d(dtype=scalar),
         Lx: int,
@@ -124,9 +115,16 @@ def build(scalar):
         centre: wp.array2d(dtype=scalar),
     ):
         i = wp.tid()
-        recentre_cell(i, sums[i, 0], sums[i, 1], sums[i, 2], sums[i, 3], Lx, Ly, half, origin, shift, centre)
+        cx, cy, ox, oy, dx, dy = recentre_cell(sums[i, 0], sums[i, 1], sums[i, 2], sums[i, 3], origin[i, 0], origin[i, 1],
+                                               Lx, Ly, half)
+        centre[i, 0] = cx
+        centre[i, 1] = cy
+        origin[i, 0] = ox
+        origin[i, 1] = oy
+        shift[i, 0] = dx
+        shift[i, 1] = dy
 
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options=module_options())
     def shift_patches(
         src: wp.array3d(dtype=scalar),
         shift: wp.array2d(dtype=wp.int32),
@@ -138,11 +136,6 @@ def build(scalar):
         P = src.shape[1]
         for j in range(lane, P * P, block):
             r, c = patch_node(j, P)
-            rs = r + shift[i, 1]
-            cs = c + shift[i, 0]
-            v = scalar(0.0)
-            if rs >= 0 and rs < P and cs >= 0 and cs < P:
-                v = src[i, rs, cs]
-            dst[i, r, c] = v
+            dst[i, r, c] = shifted(src, i, r, c, shift[i, 0], shift[i, 1])
 
     return centre_sums, recentre, shift_patches

@@ -1,12 +1,14 @@
 """Rates of change (MODEL.md §4.5) fused with the explicit updates built on them (§5).
 
-The last kernel of an evaluation: per patch node d phi_i/dt = -dF/dphi_i - v_i . grad phi_i, and on
-lane 0 of each cell d theta_i/dt = K tau_i + J omega_i, combined at once into the integrator's
-update (``Update``), so a stage's rate never makes a round trip through memory unless a later stage
-needs it. It also zeroes the lattice accumulators (every read of them in this evaluation is done;
-the threads stride over the whole lattice, once per site), so the next evaluation needs no clearing
-launch, and, when it writes the new state of a full step, it sums the centre of mass and
-recentres the patch (MODEL.md §3).
+The last kernel of an evaluation: per patch node d phi_i/dt = -dF/dphi_i - v_i . grad phi_i, and per
+cell the vorticity torque omega_i (from the same gradients) and d theta_i/dt = K tau_i + J omega_i,
+combined at once into the integrator's update (``Update``), so a stage's rate never makes a round
+trip through memory unless a later stage needs it. It also zeroes the *other* set of lattice
+accumulators (the lattice sums are double-buffered: this evaluation still reads its own set, the next
+one uses the other; the threads stride over the whole lattice, once per site), so no evaluation needs
+a clearing launch. When it writes the new state of a full step, it also sums the centre of mass and
+moves the patch there (MODEL.md §3): the block computes its new patch, reduces the centre, and then
+writes the patch shifted into the state.
 """
 
 import functools
@@ -15,8 +17,8 @@ from enum import Enum
 import warp as wp
 
 from . import patches, stencil, tissue
-from .stencil import cell_and_lane, patch_node
-from .terms import Terms
+from .stencil import cell_and_lane, lattice_site, patch_node
+from .terms import Terms, module_options
 
 
 class Update(Enum):
@@ -39,14 +41,15 @@ class Update(Enum):
 
 @functools.cache
 def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool):
-    """The fused rate-and-update kernel of one term set and update; ``clear`` zeroes the lattice sums."""
+    """The fused rate-and-update kernel of one term set and update; ``clear`` zeroes the other lattice sums."""
     _, _, gradient, _ = stencil.build(scalar, nine_point)
-    centre_terms, recentre_cell = patches.build_centre(scalar)
+    centre_terms, recentre_cell, shifted = patches.build_centre(scalar)
     clear_sums = tissue.build_clear(scalar, terms)
     moves = terms.force
+    spins = terms.vorticity_torque
     vec4 = wp.types.vector(length=4, dtype=scalar)
 
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options=module_options())
     def rate_update(
         phi: wp.array3d(dtype=scalar),
         origin: wp.array2d(dtype=wp.int32),
@@ -54,7 +57,8 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool):
         dF: wp.array3d(dtype=scalar),
         force: wp.array2d(dtype=scalar),
         torque: wp.array(dtype=scalar),
-        omega: wp.array(dtype=scalar),
+        vx: wp.array2d(dtype=scalar),  # this evaluation's tissue velocity (for omega)
+        vy: wp.array2d(dtype=scalar),
         coefficients: wp.array2d(dtype=scalar),  # per cell (zeta, K, J, ...)
         inv_xi: scalar,
         y0_phi: wp.array3d(dtype=scalar),
@@ -68,35 +72,43 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool):
         sin_y: wp.array(dtype=scalar),
         n_threads: int,
         block: int,
+        omega: wp.array(dtype=scalar),
         rate_phi: wp.array3d(dtype=scalar),
         rate_theta: wp.array(dtype=scalar),
         out_phi: wp.array3d(dtype=scalar),
         out_theta: wp.array(dtype=scalar),
-        sum_phi2: wp.array2d(dtype=scalar),
+        moved_phi: wp.array3d(dtype=scalar),  # at the end of a step: out_phi moved onto the new patch
+        centre: wp.array2d(dtype=scalar),
+        sum_phi2: wp.array2d(dtype=scalar),  # the other set of lattice sums, zeroed here
         sum_phi: wp.array2d(dtype=scalar),
         Qxx: wp.array2d(dtype=scalar),
         Qxy: wp.array2d(dtype=scalar),
         pressure: wp.array2d(dtype=scalar),
-        vx: wp.array2d(dtype=scalar),
-        vy: wp.array2d(dtype=scalar),
-        shift: wp.array2d(dtype=wp.int32),
-        centre: wp.array2d(dtype=scalar),
+        vx_next: wp.array2d(dtype=scalar),
+        vy_next: wp.array2d(dtype=scalar),
     ):
         i, lane = cell_and_lane(wp.tid(), block)
         P = phi.shape[1]
-        Lx = sum_phi2.shape[1]
+        Lx = vx.shape[1]
+        x0 = origin[i, 0]  # read before the reduction below, after which lane 0 may move the origin
+        y0 = origin[i, 1]
         ux = scalar(0.0)
         uy = scalar(0.0)
         if wp.static(moves):
             ux = force[i, 0] * inv_xi
             uy = force[i, 1] * inv_xi
-        sums = vec4()
+        sums = vec4()  # centre-of-mass sums
+        w = scalar(0.0)  # omega_i
         for j in range(lane, P * P, block):
             r, c = patch_node(j, P)
             d = -dF[i, r, c]
-            if wp.static(moves):
+            if wp.static(moves or spins):
                 g = gradient(phi, i, r, c)
-                d = d - (ux * g[0] + uy * g[1])
+                if wp.static(moves):
+                    d = d - (ux * g[0] + uy * g[1])
+                if wp.static(spins):
+                    y, x = lattice_site(origin, i, r, c, Lx, Ly)
+                    w += vx[y, x] * g[1] - vy[y, x] * g[0]
             if wp.static(update.stores_rate):
                 rate_phi[i, r, c] = d
             new = scalar(0.0)
@@ -107,27 +119,36 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool):
             if wp.static(update != Update.RATE):
                 out_phi[i, r, c] = new
             if wp.static(update.ends_step):
-                sums += centre_terms(new, origin[i, 0] + c, origin[i, 1] + r, cos_x, sin_x, cos_y, sin_y)
+                sums += centre_terms(new, x0 + c, y0 + r, cos_x, sin_x, cos_y, sin_y)
         if wp.static(clear):
-            # every read of the lattice sums in this evaluation is done: zero them for the next one,
-            # site by site over the whole lattice (a patch-node clear would write each site ~P^2 N / L^2 times)
+            # the other set was last read by the previous evaluation: zero it for the next one, site by site
+            # over the whole lattice (a patch-node clear would write each site ~P^2 N / L^2 times)
             for k in range(wp.tid(), sum_phi2.shape[0] * Lx, n_threads):
-                y = k // Lx
-                clear_sums(y, k - y * Lx, sum_phi2, sum_phi, Qxx, Qxy, pressure, vx, vy)
+                yk = k // Lx
+                clear_sums(yk, k - yk * Lx, sum_phi2, sum_phi, Qxx, Qxy, pressure, vx_next, vy_next)
+        if wp.static(spins):
+            w = wp.tile_sum(wp.tile(w))[0]  # every lane holds the block's sum
         if wp.static(update.ends_step):
-            # after the reduction every lane is past its loop: lane 0 may move this cell's origin
-            s0 = wp.tile_sum(wp.tile(sums[0]))
-            s1 = wp.tile_sum(wp.tile(sums[1]))
-            s2 = wp.tile_sum(wp.tile(sums[2]))
-            s3 = wp.tile_sum(wp.tile(sums[3]))
+            # the reduction is a block barrier: every lane's out_phi is written and every read of the
+            # origin and of moved_phi (y0 or the stage input) is done, so the block may move its patch
+            s = wp.tile_sum(wp.tile(sums, preserve_type=True))[0]
+            cx, cy, ox, oy, dx, dy = recentre_cell(s[0], s[1], s[2], s[3], x0, y0, Lx, Ly, P // 2)
+            for j in range(lane, P * P, block):
+                r, c = patch_node(j, P)
+                moved_phi[i, r, c] = shifted(out_phi, i, r, c, dx, dy)
             if lane == 0:
-                recentre_cell(i, s0[0], s1[0], s2[0], s3[0], Lx, Ly, P // 2, origin, shift, centre)
+                origin[i, 0] = ox
+                origin[i, 1] = oy
+                centre[i, 0] = cx
+                centre[i, 1] = cy
         if lane == 0:
             dt_theta = scalar(0.0)
             if wp.static(terms.alignment):
                 dt_theta = coefficients[i, 1] * torque[i]
-            if wp.static(terms.vorticity and terms.force):
-                dt_theta = dt_theta + coefficients[i, 2] * omega[i]
+            if wp.static(spins):
+                omega[i] = w
+                if wp.static(terms.vorticity and terms.force):
+                    dt_theta = dt_theta + coefficients[i, 2] * w
             if wp.static(update.stores_rate):
                 rate_theta[i] = dt_theta
             if wp.static(update == Update.PREDICT or update == Update.EULER):
@@ -140,7 +161,7 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool):
 
 @functools.cache
 def build_stage_update(scalar):
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options=module_options())
     def stage_update(
         y1: wp.array(dtype=scalar),
         y2: wp.array(dtype=scalar),

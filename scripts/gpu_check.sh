@@ -4,7 +4,8 @@
 # Expects warp-lang and zarr in /tmp/site (../shared/gpu/stage-wheels.sh).
 # There is no pip install there: /tmp/pkg mirrors the installed layout (kernels/ -> warpcell/kernels).
 # Knobs (environment): NO_TESTS, NO_BENCH, TEST_TIMEOUT, CELLS, STEPS, DET (off|on|both), PROFILE, BLOCK,
-# RESTART (t_run of scripts/restart_identity.py), PAPER_RUN, REPLICAS, BIG_CELLS, BLOCK_SWEEP.
+# RESTART (t_run of scripts/restart_identity.py), PAPER_RUN, REPLICAS, BIG_CELLS, BLOCK_SWEEP,
+# NCU (cell counts: Nsight Compute report of one step's kernels, scripts/profile_step.py).
 set -o pipefail
 OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"
 rm -rf /tmp/pkg && mkdir -p /tmp/pkg && cp -r warpcell tests scripts pyproject.toml /tmp/pkg/ && cp -r kernels /tmp/pkg/warpcell/kernels
@@ -28,3 +29,8 @@ fi
 [ -z "$REPLICAS" ] || bench --cells --replicas "$REPLICAS" 2>&1 | tee "$OUT/replicas.log"
 [ -z "$BIG_CELLS" ] || bench --cells $BIG_CELLS ${PROFILE:+--profile} --max-seconds 5 --csv "$OUT/bench_big.csv" 2>&1 | tee "$OUT/bench_big.log"
 [ -z "$BLOCK_SWEEP" ] || bench --cells 896 14336 --block $BLOCK_SWEEP --csv "$OUT/bench_block.csv" 2>&1 | tee "$OUT/bench_block.log"
+for n in $NCU; do  # per-kernel hardware counters: occupancy, registers, throughput, stall reasons
+  ncu --profile-from-start off --clock-control none --section SpeedOfLight --section Occupancy --section LaunchStats \
+    --section WarpStateStats --section SchedulerStats --section MemoryWorkloadAnalysis --section ComputeWorkloadAnalysis \
+    python3 scripts/profile_step.py --cells "$n" > "$OUT/ncu_$n.log" 2>&1; tail -5 "$OUT/ncu_$n.log"
+done

@@ -5,6 +5,7 @@ import pytest
 from scipy.optimize import curve_fit
 
 import warpcell
+from warpcell.kernels.rates import Update
 from conftest import ACTIVE
 
 PASSIVE = {"R": 8.0, "lambda": 4.0, "gamma": 0.05, "mu": 3.0, "kappa": 0.2, "xi": 1.0,
@@ -132,9 +133,9 @@ def test_vorticity_torque_has_sign_of_vorticity(device):
     st, ws = sim.stepper, sim.stepper.ws
     X, Y = np.meshgrid(np.arange(L), np.arange(L))
     for Omega in (0.01, -0.02):
-        ws.vx.assign(-Omega * (Y - 20.0))
-        ws.vy.assign(Omega * (X - 20.0))
-        st.launch_per_cell(st.diagnostic_kernels.vorticity_torque, [sim.state.phi, sim.state.origin, st.Ly, ws.vx, ws.vy], [ws.omega])
+        ws.tissue.vx.assign(-Omega * (Y - 20.0))  # a prescribed flow, read by the last kernel of an evaluation
+        ws.tissue.vy.assign(Omega * (X - 20.0))
+        st.launch_rate(st.diagnostic_kernels, sim.state.phi, sim.state.theta, sim.state.origin, Update.RATE)
         omega = ws.omega.numpy()[0]
         assert np.sign(omega) == np.sign(Omega)
         np.testing.assert_allclose(omega, 2 * Omega * sim.cell_fields()[0].sum(), rtol=1e-10)

@@ -290,7 +290,8 @@ class Simulation:
         cx = (np.arctan2(sums[:, 1], sums[:, 0]) * Lx / (2 * np.pi)) % Lx
         cy = (np.arctan2(sums[:, 3], sums[:, 2]) * Ly / (2 * np.pi)) % Ly
         force = ws.force.numpy()
-        fields = dict(phi_sum=ws.sum_phi, Qxx=ws.Qxx, Qxy=ws.Qxy, vx=ws.vx, vy=ws.vy, pressure=ws.pressure,
+        t = ws.tissue
+        fields = dict(phi_sum=t.sum_phi, Qxx=t.Qxx, Qxy=t.Qxy, vx=t.vx, vy=t.vy, pressure=t.pressure,
                       sigma_xx=ws.sxx, sigma_xy=ws.sxy, sigma_yy=ws.syy)
         cells = dict(x=cx, y=cy, area=ws.area.numpy(), theta=self.state.theta.numpy(), vx=force[:, 0] / m.xi,
                      vy=force[:, 1] / m.xi, Fx=force[:, 0], Fy=force[:, 1], tau=ws.torque.numpy(), omega=ws.omega.numpy())

@@ -1,10 +1,10 @@
 """The stepper: one evaluation of the rates (MODEL.md §4) and the explicit time steps built on it (§5).
 
-An evaluation is four or five launches (tissue sums; dF/dphi and pressure; forces, torques and
-the tissue velocity; omega; the fused rate-and-update, which also clears the lattice sums and, at
-the end of a step, recentres the patches), a Heun step two evaluations and a patch shift. All
-buffers are allocated once, so a step is a fixed sequence of launches; on CUDA ``GRAPH_STEPS``
-steps are recorded once as a CUDA graph and replayed.
+An evaluation is four launches, one per global dependency: tissue sums; dF/dphi and the pressure;
+forces, torques and the tissue velocity; the fused rate-and-update (omega, the integrator's update,
+the clearing of the other set of lattice sums and, at the end of a step, the recentred patch). A
+Heun step is two evaluations, eight launches. All buffers are allocated once, so a step is a fixed
+sequence of launches; on CUDA ``GRAPH_STEPS`` steps are recorded once as a CUDA graph and replayed.
 """
 
 from __future__ import annotations
@@ -45,14 +45,27 @@ class _Kernels:
     """One specialised build of every stage of an evaluation for a term set, stencil and scalar type."""
 
     def __init__(self, scalar, terms, nine_point: bool, records: int, clear: bool = True):
-        self.terms = terms
+        self.terms, self.clears = terms, clear
         self.clear_tissue, self.tissue_sums, self.tissue_stress = tissue.build(scalar, terms, records)
         self.free_energy = free_energy.build(scalar, terms, nine_point, records)
-        self.force_and_torque, self.vorticity_torque = forces.build(scalar, terms, nine_point, records)
+        self.force_and_torque = forces.build(scalar, terms, nine_point, records)
         self.rate_update = {u: rates.build(scalar, terms, nine_point, u, clear) for u in rates.Update}
 
     def all(self):
         return [v for v in vars(self).values() if isinstance(v, wp.Kernel)] + list(self.rate_update.values())
+
+
+class TissueSums:
+    """One set of lattice accumulators (Ly x Lx each, replicas stacked along y)."""
+
+    FIELDS = ("sum_phi2", "sum_phi", "Qxx", "Qxy", "pressure", "vx", "vy")
+
+    def __init__(self, lattice):
+        for name in self.FIELDS:
+            setattr(self, name, lattice())
+
+    def arrays(self) -> list:
+        return [getattr(self, name) for name in self.FIELDS]
 
 
 class Workspace:
@@ -68,18 +81,26 @@ class Workspace:
         def cells(*shape):
             return wp.zeros((N, *shape), dtype=scalar, device=device)
 
-        self.sum_phi2, self.sum_phi, self.Qxx, self.Qxy = lattice(), lattice(), lattice(), lattice()
-        self.pressure, self.vx, self.vy = lattice(), lattice(), lattice()
+        # Two sets of lattice sums: an evaluation fills ``sums[parity]`` and, in its last kernel, zeroes the
+        # other set and flips the parity (its own set is still being read there). Invariant: the set of the
+        # next evaluation, ``tissue``, is zero, except after an output evaluation (``dirty``).
+        self.sums = (TissueSums(lattice), TissueSums(lattice))
+        self.parity = 0
+        self.dirty = False  # ``tissue`` holds an output evaluation's values: clear before the next step
         self.sxx, self.sxy, self.syy = lattice(), lattice(), lattice()
         self.area, self.force, self.torque, self.omega = cells(), cells(2), cells(), cells()
         self.dF = patches_()
         self.k1_phi, self.k2_phi, self.phi_star, self.phi_next = patches_(), patches_(), patches_(), patches_()
         self.k1_theta, self.k2_theta, self.theta_star = cells(), cells(), cells()
-        self.dirty = False  # the lattice sums hold an output evaluation's values: clear before the next step
         self.centre_sums = cells(4)
         self.centre = cells(2)
         self.shift = wp.zeros((N, 2), dtype=wp.int32, device=device)
         self.health = cells(5)
+
+    @property
+    def tissue(self) -> TissueSums:
+        """The lattice sums the next evaluation fills (after ``Stepper.diagnose``: the ones it filled)."""
+        return self.sums[self.parity]
 
 
 class Stepper:
@@ -112,7 +133,7 @@ class Stepper:
         # One block per cell (a single thread per cell on the serial CPU device, where threads are costly);
         # deterministic mode sizes its buffers for this default.
         self.block = 1 if device.is_cpu else CUDA_CELL_BLOCK
-        self._graphs = {}  # steps per graph -> CUDA graph, for self._graph_state
+        self._graphs = {}  # (steps, parity at start) -> (CUDA graph, parity after), for self._graph_state
         self._graph_state = None
 
     def set_replica_models(self, models: list[ModelParameters], sizes: list[int]) -> None:
@@ -135,29 +156,37 @@ class Stepper:
     def evaluate(self, phi, theta, origin, update, y0=None, k1=None, h=0.0, rate=None, out=None, kernels=None):
         """One evaluation of the rates of the state (phi, theta), every quantity from this same state, ending
         in the fused rate-and-update kernel: ``update`` (a ``rates.Update``) says what it writes, from y0 =
-        (phi, theta) at the start of the step and k1 = its first rate, into ``rate`` and ``out``."""
+        (phi, theta) at the start of the step and k1 = its first rate, into ``rate`` and ``out``; at the end
+        of a step (Euler, Heun's corrector) the new phi goes, moved onto its recentred patch, into y0's phi."""
         k = kernels or self.kernels
         t, ws, m, s = k.terms, self.ws, self.model, self.scalar
-        self.launch_per_cell(k.tissue_sums, [phi, theta, origin, self.Ly], [ws.sum_phi2, ws.sum_phi, ws.Qxx, ws.Qxy, ws.area])
-        self.launch_per_cell(k.free_energy, [phi, origin, self.Ly, ws.area, ws.sum_phi2, self.coefficients,
-                                             s(4 * m.mu / m.A0), s(1 / m.A0), s(2 * m.kappa / m.lambda_)], [ws.dF, ws.pressure])
+        sums = ws.tissue
+        self.launch_per_cell(k.tissue_sums, [phi, theta, origin, self.Ly], [sums.sum_phi2, sums.sum_phi, sums.Qxx, sums.Qxy, ws.area])
+        self.launch_per_cell(k.free_energy, [phi, origin, self.Ly, ws.area, sums.sum_phi2, self.coefficients,
+                                             s(4 * m.mu / m.A0), s(1 / m.A0), s(2 * m.kappa / m.lambda_)], [ws.dF, sums.pressure])
         if t.force or t.torque:
             # Per-cell integrals are stored, not accumulated: no zeroing needed.
-            self.launch_per_cell(k.force_and_torque, [phi, theta, origin, self.Ly, ws.pressure, ws.Qxx, ws.Qxy, self.coefficients,
-                                                      s(1 / m.lambda_), s(1 / m.xi)], [ws.force, ws.torque, ws.vx, ws.vy])
-        if t.vorticity_torque:
-            self.launch_per_cell(k.vorticity_torque, [phi, origin, self.Ly, ws.vx, ws.vy], [ws.omega])
+            self.launch_per_cell(k.force_and_torque, [phi, theta, origin, self.Ly, sums.pressure, sums.Qxx, sums.Qxy,
+                                                      self.coefficients, s(1 / m.lambda_), s(1 / m.xi)],
+                                 [ws.force, ws.torque, sums.vx, sums.vy])
+        self.launch_rate(k, phi, theta, origin, update, y0, k1, h, rate, out)
+
+    def launch_rate(self, k, phi, theta, origin, update, y0=None, k1=None, h=0.0, rate=None, out=None):
+        """The last kernel of an evaluation (``kernels/rates.py``), reading this evaluation's lattice sums."""
+        ws, m, s = self.ws, self.model, self.scalar
+        sums, other = ws.tissue, ws.sums[1 - ws.parity]
         y0_phi, y0_theta = y0 or (phi, theta)
         k1_phi, k1_theta = k1 or (ws.k1_phi, ws.k1_theta)
         rate_phi, rate_theta = rate or (ws.k2_phi, ws.k2_theta)
         out_phi, out_theta = out or (ws.phi_next, ws.theta_star)
         self.launch_per_cell(
             k.rate_update[update],
-            [phi, origin, self.Ly, ws.dF, ws.force, ws.torque, ws.omega, self.coefficients, s(1 / m.xi),
+            [phi, origin, self.Ly, ws.dF, ws.force, ws.torque, sums.vx, sums.vy, self.coefficients, s(1 / m.xi),
              y0_phi, y0_theta, k1_phi, k1_theta, s(h), *self.trig, self.N * self.block],
-            [rate_phi, rate_theta, out_phi, out_theta, ws.sum_phi2, ws.sum_phi, ws.Qxx, ws.Qxy, ws.pressure, ws.vx, ws.vy,
-             ws.shift, ws.centre],
+            [ws.omega, rate_phi, rate_theta, out_phi, out_theta, y0_phi, ws.centre, *other.arrays()],
         )
+        if k.clears:
+            ws.parity = 1 - ws.parity
 
     # -- time steps ------------------------------------------------------------------------------
     def _launch_step(self, state: State):
@@ -176,9 +205,7 @@ class Stepper:
             wp.launch(self.recentre, self.N, [ws.centre_sums, self.Lx, self.Ly, self.P // 2], [origin, ws.shift, ws.centre],
                       device=self.device)
             self.launch_per_cell(self.shift_patches, [new_phi, ws.shift], [phi])
-            return
-        # Euler and Heun recentred the patches in their last kernel; move phi there
-        self.launch_per_cell(self.shift_patches, [ws.phi_next, ws.shift], [phi])
+        # Euler and Heun recentred the patches and moved phi there in their last kernel
 
     def _rkl2_stages(self, phi, theta, origin):
         """The s stages of RKL2; theta is updated in place, the new phi is returned
@@ -212,10 +239,10 @@ class Stepper:
             if self._graph_state is not state:
                 self._graphs, self._graph_state = {}, state
             whole, rest = divmod(n, GRAPH_STEPS)
-            for _ in range(whole):
-                wp.capture_launch(self._graph(state, GRAPH_STEPS))
-            if rest:
-                wp.capture_launch(self._graph(state, rest))
+            for steps in [GRAPH_STEPS] * whole + ([rest] if rest else []):
+                graph, parity = self._graph(state, steps)
+                wp.capture_launch(graph)
+                self.ws.parity = parity
         else:
             for _ in range(n):
                 self._launch_step(state)
@@ -223,24 +250,27 @@ class Stepper:
         state.time = state.step * self.numerics.dt
 
     def _clear_if_dirty(self):
-        """Every evaluation of a step leaves the lattice sums zero for the next; an output evaluation does not."""
+        """Every evaluation of a step leaves the next one's lattice sums zero; an output evaluation does not."""
         ws = self.ws
         if ws.dirty:
-            wp.launch(self.diagnostic_kernels.clear_tissue, (self.rows, self.Lx), [],
-                      [ws.sum_phi2, ws.sum_phi, ws.Qxx, ws.Qxy, ws.pressure, ws.vx, ws.vy], device=self.device)
+            wp.launch(self.diagnostic_kernels.clear_tissue, (self.rows, self.Lx), [], ws.tissue.arrays(), device=self.device)
             ws.dirty = False
 
     def _graph(self, state: State, steps: int):
-        """The CUDA graph of ``steps`` consecutive steps of ``state``, recorded on first use."""
-        if steps not in self._graphs:
+        """The CUDA graph of ``steps`` consecutive steps of ``state`` from the current parity of the lattice
+        sums, recorded on first use, and the parity it leaves."""
+        key = (steps, self.ws.parity)
+        if key not in self._graphs:
             updates = [self.stage_update, self.centre_sums, self.recentre, self.shift_patches]
             for kernel in self.kernels.all() + updates:
                 kernel.module.load(self.device)
+            start = self.ws.parity
             with wp.ScopedCapture(device=self.device, force_module_load=True) as capture:
                 for _ in range(steps):
                     self._launch_step(state)
-            self._graphs[steps] = capture.graph
-        return self._graphs[steps]
+            self._graphs[key] = (capture.graph, self.ws.parity)
+            self.ws.parity = start  # capturing records the launches without running them
+        return self._graphs[key]
 
     # -- output and health ---------------------------------------------------------------------
     def diagnose(self, state: State) -> Workspace:
@@ -252,7 +282,7 @@ class Stepper:
         wp.launch(
             self.diagnostic_kernels.tissue_stress,
             (self.rows, self.Lx),
-            [ws.pressure, ws.Qxx, ws.Qxy, self.replica_zeta, self.Ly],
+            [ws.tissue.pressure, ws.tissue.Qxx, ws.tissue.Qxy, self.replica_zeta, self.Ly],
             [ws.sxx, ws.sxy, ws.syy],
             device=self.device,
         )

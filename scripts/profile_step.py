@@ -1,0 +1,45 @@
+"""One Heun step of the paper scene (N cells at the paper's density), launched kernel by kernel between
+cuProfilerStart and cuProfilerStop, for Nsight Compute:
+
+    ncu --profile-from-start off --section SpeedOfLight --section Occupancy --section LaunchStats \
+        python scripts/profile_step.py --cells 896
+
+Without ncu it prints each kernel's GPU time (as ``bench.py --profile``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import ctypes
+import math
+
+import warp as wp
+
+wp.config.log_level = 30
+
+import warpcell  # noqa: E402
+from bench import PAPER, kernel_profile  # noqa: E402
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cells", type=int, default=896)
+    ap.add_argument("--block", type=int, default=None)
+    args = ap.parse_args(argv)
+    L = int(round(400 * math.sqrt(args.cells / 896)))
+    sim = warpcell.Simulation.seeded(args.cells, L, L, PAPER, seed=1, device="cuda")
+    if args.block:
+        sim.stepper.block = args.block
+    sim.relax(1.0)
+    sim.step(sim.numerics.check_every)
+    kernel_profile(sim, steps=2)  # warm: every kernel of a step loaded
+    cuda = ctypes.CDLL("libcuda.so.1")
+    wp.synchronize_device(sim.device)
+    cuda.cuProfilerStart()
+    sim.stepper._launch_step(sim.state)
+    wp.synchronize_device(sim.device)
+    cuda.cuProfilerStop()
+
+
+if __name__ == "__main__":
+    main()
