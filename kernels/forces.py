@@ -8,60 +8,69 @@ import functools
 import warp as wp
 
 from . import stencil
-from .stencil import cell_and_lane, lattice_site, patch_node
+from .stencil import cell_and_lane, lattice_index, next_node, patch_node
 from .terms import Terms, module_options
 
 
 @functools.cache
 def build(scalar, terms: Terms, nine_point: bool, deterministic_records: int = 0):
-    _, _, gradient, _ = stencil.build(scalar, nine_point)
+    neighbourhood, _, gradient, _ = stencil.build(scalar, nine_point)
     vec3 = wp.types.vector(length=3, dtype=scalar)
 
     @wp.kernel(module="unique", module_options=module_options(deterministic_records))
     def force_and_torque(
-        phi: wp.array3d(dtype=scalar),
+        phi: wp.array(dtype=scalar),
         theta: wp.array(dtype=scalar),
         origin: wp.array2d(dtype=wp.int32),
+        P: int,
+        Lx: int,
         Ly: int,
-        pressure: wp.array2d(dtype=scalar),
-        Qxx: wp.array2d(dtype=scalar),
-        Qxy: wp.array2d(dtype=scalar),
+        pressure: wp.array(dtype=scalar),
+        Qxx: wp.array(dtype=scalar),
+        Qxy: wp.array(dtype=scalar),
         coefficients: wp.array2d(dtype=scalar),  # per cell, see warpcell.stepper.cell_coefficients
         inv_lambda: scalar,
         inv_xi: scalar,
         block: int,
         force: wp.array2d(dtype=scalar),
         torque: wp.array(dtype=scalar),
-        vx: wp.array2d(dtype=scalar),
-        vy: wp.array2d(dtype=scalar),
+        vx: wp.array(dtype=scalar),
+        vy: wp.array(dtype=scalar),
     ):
         """F_i = sum P grad phi_i + zeta Q . grad phi_i;  tau_i = (1/lambda) sum phi_i Q_i ^ Q (one block per cell);
         then, if the vorticity torque needs it, the tissue velocity v(x) = sum_i phi_i F_i / xi."""
         i, lane = cell_and_lane(wp.tid(), block)
-        P = phi.shape[1]
-        Lx = pressure.shape[1]
+        x0 = origin[i, 0]
+        y0 = origin[i, 1]
+        row0 = origin[i, 2]
         c2 = wp.cos(scalar(2.0) * theta[i])
         s2 = wp.sin(scalar(2.0) * theta[i])
         zeta = coefficients[i, 0]
+        r0, c0 = patch_node(lane, P)
+        dr, dc = patch_node(block, P)
+        base = i * P * P
         fx = scalar(0.0)
         fy = scalar(0.0)
         tq = scalar(0.0)
+        r = r0
+        c = c0
         for j in range(lane, P * P, block):
-            r, c = patch_node(j, P)
-            y, x = lattice_site(origin, i, r, c, Lx, Ly)
+            k = base + j
+            site = lattice_index(x0, y0, row0, r, c, Lx, Ly)
             if wp.static(terms.force):
-                g = gradient(phi, i, r, c)
+                g = gradient(neighbourhood(phi, k, r, c, P))
                 if wp.static(terms.repulsion):
-                    pv = pressure[y, x]
+                    pv = pressure[site]
                     fx += pv * g[0]
                     fy += pv * g[1]
                 if wp.static(terms.active):
-                    qxx = Qxx[y, x]
-                    qxy = Qxy[y, x]
+                    qxx = Qxx[site]
+                    qxy = Qxy[site]
                     fx += zeta * (qxx * g[0] + qxy * g[1])
                     fy += zeta * (qxy * g[0] - qxx * g[1])
             if wp.static(terms.torque):
-                tq += phi[i, r, c] * (c2 * Qxy[y, x] - s2 * Qxx[y, x])
+                tq += phi[k] * (c2 * Qxy[site] - s2 * Qxx[site])
+            r, c = next_node(r, c, dr, dc, P)
         if wp.static(terms.force or terms.torque):
             total = wp.tile_sum(wp.tile(vec3(fx, fy, tq), preserve_type=True))[0]  # every lane holds the block's sums
             if lane == 0:
@@ -73,11 +82,13 @@ def build(scalar, terms: Terms, nine_point: bool, deterministic_records: int = 0
             if wp.static(terms.force and terms.vorticity_torque):
                 ux = total[0] * inv_xi
                 uy = total[1] * inv_xi
+                r = r0
+                c = c0
                 for j in range(lane, P * P, block):
-                    r, c = patch_node(j, P)
-                    p = phi[i, r, c]
-                    y, x = lattice_site(origin, i, r, c, Lx, Ly)
-                    wp.atomic_add(vx, y, x, p * ux)
-                    wp.atomic_add(vy, y, x, p * uy)
+                    p = phi[base + j]
+                    site = lattice_index(x0, y0, row0, r, c, Lx, Ly)
+                    wp.atomic_add(vx, site, p * ux)
+                    wp.atomic_add(vy, site, p * uy)
+                    r, c = next_node(r, c, dr, dc, P)
 
     return force_and_torque

@@ -10,7 +10,7 @@ import functools
 import numpy as np
 import warp as wp
 
-from .stencil import cell_and_lane, patch_node, wrap, wrap_once
+from .stencil import cell_and_lane, next_node, patch_node, wrap, wrap_once
 from .terms import module_options
 
 
@@ -64,13 +64,12 @@ def build_centre(scalar):
         return cx, cy, ox, oy, dx, dy
 
     @wp.func
-    def shifted(src: wp.array3d(dtype=scalar), i: int, r: int, c: int, dx: int, dy: int) -> scalar:
-        """Node (r, c) of the patch moved by (dx, dy): src[r + dy, c + dx], 0 where that lies off the patch."""
-        P = src.shape[1]
+    def shifted(src: wp.array(dtype=scalar), base: int, r: int, c: int, dx: int, dy: int, P: int) -> scalar:
+        """Node (r, c) of the patch at ``base`` moved by (dx, dy): src[r + dy, c + dx], 0 where that lies off it."""
         rs = r + dy
         cs = c + dx
         if rs >= 0 and rs < P and cs >= 0 and cs < P:
-            return src[i, rs, cs]
+            return src[base + rs * P + cs]
         return scalar(0.0)
 
     return centre_terms, recentre_cell, shifted
@@ -83,8 +82,9 @@ def build(scalar):
 
     @wp.kernel(module="unique", module_options=module_options())
     def centre_sums(
-        phi: wp.array3d(dtype=scalar),
+        phi: wp.array(dtype=scalar),
         origin: wp.array2d(dtype=wp.int32),
+        P: int,
         cos_x: wp.array(dtype=scalar),
         sin_x: wp.array(dtype=scalar),
         cos_y: wp.array(dtype=scalar),
@@ -94,11 +94,15 @@ def build(scalar):
     ):
         """Per cell: sum phi cos/sin(2 pi x / Lx) and cos/sin(2 pi y / Ly), for the periodic mean (one block per cell)."""
         i, lane = cell_and_lane(wp.tid(), block)
-        P = phi.shape[1]
+        x0 = origin[i, 0]
+        y0 = origin[i, 1]
+        r, c = patch_node(lane, P)
+        dr, dc = patch_node(block, P)
+        base = i * P * P
         s = vec4()
         for j in range(lane, P * P, block):
-            r, c = patch_node(j, P)
-            s += centre_terms(phi[i, r, c], origin[i, 0] + c, origin[i, 1] + r, cos_x, sin_x, cos_y, sin_y)
+            s += centre_terms(phi[base + j], x0 + c, y0 + r, cos_x, sin_x, cos_y, sin_y)
+            r, c = next_node(r, c, dr, dc, P)
         t = wp.tile_sum(wp.tile(s, preserve_type=True))[0]
         if lane == 0:
             for k in range(4):
@@ -126,16 +130,21 @@ def build(scalar):
 
     @wp.kernel(module="unique", module_options=module_options())
     def shift_patches(
-        src: wp.array3d(dtype=scalar),
+        src: wp.array(dtype=scalar),
         shift: wp.array2d(dtype=wp.int32),
+        P: int,
         block: int,
-        dst: wp.array3d(dtype=scalar),
+        dst: wp.array(dtype=scalar),
     ):
         """dst[r, c] = src[r + dy, c + dx]; nodes entering the patch start at 0 (one block per cell)."""
         i, lane = cell_and_lane(wp.tid(), block)
-        P = src.shape[1]
+        dx = shift[i, 0]
+        dy = shift[i, 1]
+        r, c = patch_node(lane, P)
+        dr, dc = patch_node(block, P)
+        base = i * P * P
         for j in range(lane, P * P, block):
-            r, c = patch_node(j, P)
-            dst[i, r, c] = shifted(src, i, r, c, shift[i, 0], shift[i, 1])
+            dst[base + j] = shifted(src, base, r, c, dx, dy, P)
+            r, c = next_node(r, c, dr, dc, P)
 
     return centre_sums, recentre, shift_patches

@@ -17,7 +17,7 @@ from enum import Enum
 import warp as wp
 
 from . import patches, stencil, tissue
-from .stencil import cell_and_lane, lattice_site, patch_node
+from .stencil import cell_and_lane, lattice_index, next_node, patch_node
 from .terms import Terms, module_options
 
 
@@ -42,7 +42,7 @@ class Update(Enum):
 @functools.cache
 def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool):
     """The fused rate-and-update kernel of one term set and update; ``clear`` zeroes the other lattice sums."""
-    _, _, gradient, _ = stencil.build(scalar, nine_point)
+    neighbourhood, _, gradient, _ = stencil.build(scalar, nine_point)
     centre_terms, recentre_cell, shifted = patches.build_centre(scalar)
     clear_sums = tissue.build_clear(scalar, terms)
     moves = terms.force
@@ -51,19 +51,21 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool):
 
     @wp.kernel(module="unique", module_options=module_options())
     def rate_update(
-        phi: wp.array3d(dtype=scalar),
+        phi: wp.array(dtype=scalar),
         origin: wp.array2d(dtype=wp.int32),
+        P: int,
+        Lx: int,
         Ly: int,
-        dF: wp.array3d(dtype=scalar),
+        dF: wp.array(dtype=scalar),
         force: wp.array2d(dtype=scalar),
         torque: wp.array(dtype=scalar),
-        vx: wp.array2d(dtype=scalar),  # this evaluation's tissue velocity (for omega)
-        vy: wp.array2d(dtype=scalar),
+        vx: wp.array(dtype=scalar),  # this evaluation's tissue velocity (for omega)
+        vy: wp.array(dtype=scalar),
         coefficients: wp.array2d(dtype=scalar),  # per cell (zeta, K, J, ...)
         inv_xi: scalar,
-        y0_phi: wp.array3d(dtype=scalar),
+        y0_phi: wp.array(dtype=scalar),
         y0_theta: wp.array(dtype=scalar),
-        k1_phi: wp.array3d(dtype=scalar),
+        k1_phi: wp.array(dtype=scalar),
         k1_theta: wp.array(dtype=scalar),
         h: scalar,
         cos_x: wp.array(dtype=scalar),  # cos/sin(2 pi x / Lx), cos/sin(2 pi y / Ly): the centre-of-mass tables
@@ -73,59 +75,63 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool):
         n_threads: int,
         block: int,
         omega: wp.array(dtype=scalar),
-        rate_phi: wp.array3d(dtype=scalar),
+        rate_phi: wp.array(dtype=scalar),
         rate_theta: wp.array(dtype=scalar),
-        out_phi: wp.array3d(dtype=scalar),
+        out_phi: wp.array(dtype=scalar),
         out_theta: wp.array(dtype=scalar),
-        moved_phi: wp.array3d(dtype=scalar),  # at the end of a step: out_phi moved onto the new patch
+        moved_phi: wp.array(dtype=scalar),  # at the end of a step: out_phi moved onto the new patch
         centre: wp.array2d(dtype=scalar),
-        sum_phi2: wp.array2d(dtype=scalar),  # the other set of lattice sums, zeroed here
-        sum_phi: wp.array2d(dtype=scalar),
-        Qxx: wp.array2d(dtype=scalar),
-        Qxy: wp.array2d(dtype=scalar),
-        pressure: wp.array2d(dtype=scalar),
-        vx_next: wp.array2d(dtype=scalar),
-        vy_next: wp.array2d(dtype=scalar),
+        sum_phi2: wp.array(dtype=scalar),  # the other set of lattice sums, zeroed here
+        sum_phi: wp.array(dtype=scalar),
+        Qxx: wp.array(dtype=scalar),
+        Qxy: wp.array(dtype=scalar),
+        pressure: wp.array(dtype=scalar),
+        vx_next: wp.array(dtype=scalar),
+        vy_next: wp.array(dtype=scalar),
     ):
         i, lane = cell_and_lane(wp.tid(), block)
-        P = phi.shape[1]
-        Lx = vx.shape[1]
         x0 = origin[i, 0]  # read before the reduction below, after which lane 0 may move the origin
         y0 = origin[i, 1]
+        row0 = origin[i, 2]
         ux = scalar(0.0)
         uy = scalar(0.0)
         if wp.static(moves):
             ux = force[i, 0] * inv_xi
             uy = force[i, 1] * inv_xi
+        r0, c0 = patch_node(lane, P)
+        dr, dc = patch_node(block, P)
+        base = i * P * P
         sums = vec4()  # centre-of-mass sums
         w = scalar(0.0)  # omega_i
+        r = r0
+        c = c0
         for j in range(lane, P * P, block):
-            r, c = patch_node(j, P)
-            d = -dF[i, r, c]
+            k = base + j
+            d = -dF[k]
             if wp.static(moves or spins):
-                g = gradient(phi, i, r, c)
+                g = gradient(neighbourhood(phi, k, r, c, P))
                 if wp.static(moves):
                     d = d - (ux * g[0] + uy * g[1])
                 if wp.static(spins):
-                    y, x = lattice_site(origin, i, r, c, Lx, Ly)
-                    w += vx[y, x] * g[1] - vy[y, x] * g[0]
+                    site = lattice_index(x0, y0, row0, r, c, Lx, Ly)
+                    w += vx[site] * g[1] - vy[site] * g[0]
             if wp.static(update.stores_rate):
-                rate_phi[i, r, c] = d
+                rate_phi[k] = d
             new = scalar(0.0)
             if wp.static(update == Update.PREDICT or update == Update.EULER):
-                new = y0_phi[i, r, c] + h * d
+                new = y0_phi[k] + h * d
             if wp.static(update == Update.CORRECT):
-                new = y0_phi[i, r, c] + h * (k1_phi[i, r, c] + d)
+                new = y0_phi[k] + h * (k1_phi[k] + d)
             if wp.static(update != Update.RATE):
-                out_phi[i, r, c] = new
+                out_phi[k] = new
             if wp.static(update.ends_step):
                 sums += centre_terms(new, x0 + c, y0 + r, cos_x, sin_x, cos_y, sin_y)
+            r, c = next_node(r, c, dr, dc, P)
         if wp.static(clear):
             # the other set was last read by the previous evaluation: zero it for the next one, site by site
             # over the whole lattice (a patch-node clear would write each site ~P^2 N / L^2 times)
-            for k in range(wp.tid(), sum_phi2.shape[0] * Lx, n_threads):
-                yk = k // Lx
-                clear_sums(yk, k - yk * Lx, sum_phi2, sum_phi, Qxx, Qxy, pressure, vx_next, vy_next)
+            for site in range(wp.tid(), sum_phi2.shape[0], n_threads):
+                clear_sums(site, sum_phi2, sum_phi, Qxx, Qxy, pressure, vx_next, vy_next)
         if wp.static(spins):
             w = wp.tile_sum(wp.tile(w))[0]  # every lane holds the block's sum
         if wp.static(update.ends_step):
@@ -133,9 +139,11 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool):
             # origin and of moved_phi (y0 or the stage input) is done, so the block may move its patch
             s = wp.tile_sum(wp.tile(sums, preserve_type=True))[0]
             cx, cy, ox, oy, dx, dy = recentre_cell(s[0], s[1], s[2], s[3], x0, y0, Lx, Ly, P // 2)
+            r = r0
+            c = c0
             for j in range(lane, P * P, block):
-                r, c = patch_node(j, P)
-                moved_phi[i, r, c] = shifted(out_phi, i, r, c, dx, dy)
+                moved_phi[base + j] = shifted(out_phi, base, r, c, dx, dy, P)
+                r, c = next_node(r, c, dr, dc, P)
             if lane == 0:
                 origin[i, 0] = ox
                 origin[i, 1] = oy

@@ -1,4 +1,13 @@
-"""Finite-difference stencils on a cell's patch, with phi taken as 0 outside the patch (MODEL.md §3)."""
+"""Walking a cell's patch, and finite-difference stencils on it with phi taken as 0 outside the patch
+(MODEL.md §3).
+
+Patch kernels see flat arrays: node (r, c) of cell i is element i P^2 + r P + c of a patch buffer,
+lattice site (y, x) element y Lx + x of a lattice field. One flat index per node serves every buffer
+the node touches, so a kernel spends its instructions on the model, not on 3-d address arithmetic.
+A lane walks its nodes j = lane, lane + block, ... keeping (r, c) by additions (``next_node``), and a
+stencil's neighbours are read branch-free (a neighbour off the patch reads its own node, masked to 0),
+so the lanes of a warp never split between edge and interior code.
+"""
 
 import functools
 
@@ -30,64 +39,77 @@ def cell_and_lane(tid: int, block: int):
 
 
 @wp.func
-def lattice_site(origin: wp.array2d(dtype=wp.int32), i: int, r: int, c: int, Lx: int, Ly: int):
-    """Row and column on the (stacked) lattice of node (r, c) of cell i's patch: origin (x0, y0, row0)."""
-    return origin[i, 2] + wrap_once(origin[i, 1] + r, Ly), wrap_once(origin[i, 0] + c, Lx)
-
-
-@wp.func
 def patch_node(j: int, P: int):
-    """Row and column of the j-th node of a P x P patch (row-major): lanes stride over j."""
+    """Row and column of the j-th node of a P x P patch (row-major)."""
     r = j // P
     return r, j - r * P
 
 
+@wp.func
+def next_node(r: int, c: int, dr: int, dc: int, P: int):
+    """(r, c) advanced by a stride whose (row, column) is (dr, dc) = patch_node(stride, P), dc < P."""
+    c = c + dc
+    r = r + dr
+    if c >= P:
+        c = c - P
+        r = r + 1
+    return r, c
+
+
+@wp.func
+def lattice_index(x0: int, y0: int, row0: int, r: int, c: int, Lx: int, Ly: int) -> int:
+    """Flat index on the (stacked) lattice of node (r, c) of a patch with origin (x0, y0) in rows from row0."""
+    return (row0 + wrap_once(y0 + r, Ly)) * Lx + wrap_once(x0 + c, Lx)
+
+
 @functools.cache
 def build(scalar, nine_point: bool):
-    """Patch accessors and stencils for one scalar type; 5-point (default) or 9-point isotropic."""
+    """The neighbourhood of a node and the stencils on it, 5-point (default) or 9-point isotropic."""
     vec2 = wp.types.vector(length=2, dtype=scalar)
+    width = 9 if nine_point else 5
+    hood = wp.types.vector(length=width, dtype=scalar)  # centre, e, w, n, s (then ne, nw, se, sw); n = row + 1
 
     @wp.func
-    def value(phi: wp.array3d(dtype=scalar), i: int, r: int, c: int) -> scalar:
-        P = phi.shape[1]
-        if r < 0 or r >= P or c < 0 or c >= P:
-            return scalar(0.0)
-        return phi[i, r, c]
+    def masked(phi: wp.array(dtype=scalar), k: int, offset: int, inside: bool) -> scalar:
+        """phi[k + offset] where that node lies on the patch, else 0 (reading node k, which always does)."""
+        return wp.where(inside, phi[wp.where(inside, k + offset, k)], scalar(0.0))
 
     @wp.func
-    def laplacian(phi: wp.array3d(dtype=scalar), i: int, r: int, c: int) -> scalar:
-        centre = value(phi, i, r, c)
-        cross = value(phi, i, r, c + 1) + value(phi, i, r, c - 1) + value(phi, i, r + 1, c) + value(phi, i, r - 1, c)
+    def neighbourhood(phi: wp.array(dtype=scalar), k: int, r: int, c: int, P: int) -> hood:
+        """The stencil's values around node k = (r, c) of a patch."""
+        e = c < P - 1
+        w = c > 0
+        n = r < P - 1
+        s = r > 0
+        h = hood()
+        h[0] = phi[k]
+        h[1] = masked(phi, k, 1, e)
+        h[2] = masked(phi, k, -1, w)
+        h[3] = masked(phi, k, P, n)
+        h[4] = masked(phi, k, -P, s)
         if wp.static(nine_point):
-            diag = (
-                value(phi, i, r + 1, c + 1)
-                + value(phi, i, r + 1, c - 1)
-                + value(phi, i, r - 1, c + 1)
-                + value(phi, i, r - 1, c - 1)
-            )
-            return (scalar(4.0) * cross + diag - scalar(20.0) * centre) / scalar(6.0)
+            h[5] = masked(phi, k, P + 1, n and e)
+            h[6] = masked(phi, k, P - 1, n and w)
+            h[7] = masked(phi, k, 1 - P, s and e)
+            h[8] = masked(phi, k, -1 - P, s and w)
+        return h
+
+    @wp.func
+    def laplacian(h: hood) -> scalar:
+        cross = h[1] + h[2] + h[3] + h[4]
+        if wp.static(nine_point):
+            diag = h[5] + h[6] + h[7] + h[8]
+            return (scalar(4.0) * cross + diag - scalar(20.0) * h[0]) / scalar(6.0)
         else:
-            return cross - scalar(4.0) * centre
+            return cross - scalar(4.0) * h[0]
 
     @wp.func
-    def gradient(phi: wp.array3d(dtype=scalar), i: int, r: int, c: int) -> vec2:
-        gx = (value(phi, i, r, c + 1) - value(phi, i, r, c - 1)) * scalar(0.5)
-        gy = (value(phi, i, r + 1, c) - value(phi, i, r - 1, c)) * scalar(0.5)
+    def gradient(h: hood) -> vec2:
         if wp.static(nine_point):
-            gx = (
-                scalar(4.0) * (value(phi, i, r, c + 1) - value(phi, i, r, c - 1))
-                + value(phi, i, r + 1, c + 1)
-                - value(phi, i, r + 1, c - 1)
-                + value(phi, i, r - 1, c + 1)
-                - value(phi, i, r - 1, c - 1)
-            ) / scalar(12.0)
-            gy = (
-                scalar(4.0) * (value(phi, i, r + 1, c) - value(phi, i, r - 1, c))
-                + value(phi, i, r + 1, c + 1)
-                - value(phi, i, r - 1, c + 1)
-                + value(phi, i, r + 1, c - 1)
-                - value(phi, i, r - 1, c - 1)
-            ) / scalar(12.0)
-        return vec2(gx, gy)
+            gx = (scalar(4.0) * (h[1] - h[2]) + h[5] - h[6] + h[7] - h[8]) / scalar(12.0)
+            gy = (scalar(4.0) * (h[3] - h[4]) + h[5] - h[7] + h[6] - h[8]) / scalar(12.0)
+            return vec2(gx, gy)
+        else:
+            return vec2((h[1] - h[2]) * scalar(0.5), (h[3] - h[4]) * scalar(0.5))
 
-    return value, laplacian, gradient, vec2
+    return neighbourhood, laplacian, gradient, vec2

@@ -4,44 +4,44 @@ Launch layout (same source on every device, see ``warpcell.stepper``): every pat
 block of ``block`` threads per cell (``dim = N * block``); the lanes stride over the patch nodes, and
 per-cell integrals (here A_i) are reduced with ``wp.tile_sum``, so an integral is one plain store
 instead of P^2 contended atomics. On the serial CPU device ``block = 1``: one thread walks a patch.
+Patch buffers and lattice fields are flat (``kernels/stencil.py``).
 """
 
 import functools
 
 import warp as wp
 
-from .stencil import cell_and_lane, lattice_site, patch_node
+from .stencil import cell_and_lane, lattice_index, next_node, patch_node
 from .terms import Terms, module_options
 
 
 @functools.cache
 def build_clear(scalar, terms: Terms):
-    """clear_sums(y, x, ...): zero, at one lattice site, every accumulator this term set uses."""
+    """clear_sums(k, ...): zero, at flat lattice site k, every accumulator this term set uses."""
 
     @wp.func
     def clear_sums(
-        y: int,
-        x: int,
-        sum_phi2: wp.array2d(dtype=scalar),
-        sum_phi: wp.array2d(dtype=scalar),
-        Qxx: wp.array2d(dtype=scalar),
-        Qxy: wp.array2d(dtype=scalar),
-        pressure: wp.array2d(dtype=scalar),
-        vx: wp.array2d(dtype=scalar),
-        vy: wp.array2d(dtype=scalar),
+        k: int,
+        sum_phi2: wp.array(dtype=scalar),
+        sum_phi: wp.array(dtype=scalar),
+        Qxx: wp.array(dtype=scalar),
+        Qxy: wp.array(dtype=scalar),
+        pressure: wp.array(dtype=scalar),
+        vx: wp.array(dtype=scalar),
+        vy: wp.array(dtype=scalar),
     ):
         zero = scalar(0.0)
-        sum_phi2[y, x] = zero
+        sum_phi2[k] = zero
         if wp.static(terms.nematic):
-            Qxx[y, x] = zero
-            Qxy[y, x] = zero
+            Qxx[k] = zero
+            Qxy[k] = zero
         if wp.static(terms.diagnostics):
-            sum_phi[y, x] = zero
+            sum_phi[k] = zero
         if wp.static(terms.repulsion):
-            pressure[y, x] = zero
+            pressure[k] = zero
         if wp.static(terms.vorticity_torque):
-            vx[y, x] = zero
-            vy[y, x] = zero
+            vx[k] = zero
+            vy[k] = zero
 
     return clear_sums
 
@@ -53,70 +53,76 @@ def build(scalar, terms: Terms, deterministic_records: int = 0):
 
     @wp.kernel(module="unique", module_options=options)
     def tissue_sums(
-        phi: wp.array3d(dtype=scalar),
+        phi: wp.array(dtype=scalar),
         theta: wp.array(dtype=scalar),
         origin: wp.array2d(dtype=wp.int32),
+        P: int,
+        Lx: int,
         Ly: int,
         block: int,
-        sum_phi2: wp.array2d(dtype=scalar),
-        sum_phi: wp.array2d(dtype=scalar),
-        Qxx: wp.array2d(dtype=scalar),
-        Qxy: wp.array2d(dtype=scalar),
+        sum_phi2: wp.array(dtype=scalar),
+        sum_phi: wp.array(dtype=scalar),
+        Qxx: wp.array(dtype=scalar),
+        Qxy: wp.array(dtype=scalar),
         area: wp.array(dtype=scalar),
     ):
         """A_i = sum phi_i^2 and the tissue sums sum(phi^2), Q (and sum(phi) for output)."""
         i, lane = cell_and_lane(wp.tid(), block)
-        P = phi.shape[1]
-        Lx = sum_phi2.shape[1]
+        x0 = origin[i, 0]
+        y0 = origin[i, 1]
+        row0 = origin[i, 2]
         c2 = wp.cos(scalar(2.0) * theta[i])
         s2 = wp.sin(scalar(2.0) * theta[i])
+        r, c = patch_node(lane, P)
+        dr, dc = patch_node(block, P)
+        base = i * P * P
         a = scalar(0.0)
         for j in range(lane, P * P, block):
-            r, c = patch_node(j, P)
-            p = phi[i, r, c]
-            y, x = lattice_site(origin, i, r, c, Lx, Ly)
-            wp.atomic_add(sum_phi2, y, x, p * p)
+            p = phi[base + j]
+            site = lattice_index(x0, y0, row0, r, c, Lx, Ly)
+            wp.atomic_add(sum_phi2, site, p * p)
             if wp.static(terms.nematic):
-                wp.atomic_add(Qxx, y, x, p * c2)
-                wp.atomic_add(Qxy, y, x, p * s2)
+                wp.atomic_add(Qxx, site, p * c2)
+                wp.atomic_add(Qxy, site, p * s2)
             if wp.static(terms.diagnostics):
-                wp.atomic_add(sum_phi, y, x, p)
+                wp.atomic_add(sum_phi, site, p)
             a += p * p
+            r, c = next_node(r, c, dr, dc, P)
         total = wp.tile_sum(wp.tile(a))
         if lane == 0:
             area[i] = total[0]
 
     @wp.kernel(module="unique", module_options=options)
     def clear_tissue(
-        sum_phi2: wp.array2d(dtype=scalar),
-        sum_phi: wp.array2d(dtype=scalar),
-        Qxx: wp.array2d(dtype=scalar),
-        Qxy: wp.array2d(dtype=scalar),
-        pressure: wp.array2d(dtype=scalar),
-        vx: wp.array2d(dtype=scalar),
-        vy: wp.array2d(dtype=scalar),
+        sum_phi2: wp.array(dtype=scalar),
+        sum_phi: wp.array(dtype=scalar),
+        Qxx: wp.array(dtype=scalar),
+        Qxy: wp.array(dtype=scalar),
+        pressure: wp.array(dtype=scalar),
+        vx: wp.array(dtype=scalar),
+        vy: wp.array(dtype=scalar),
     ):
         """Zero every lattice accumulator this term set uses, in one launch instead of one memset each."""
-        y, x = wp.tid()
-        clear_sums(y, x, sum_phi2, sum_phi, Qxx, Qxy, pressure, vx, vy)
+        clear_sums(wp.tid(), sum_phi2, sum_phi, Qxx, Qxy, pressure, vx, vy)
 
     @wp.kernel(module="unique", module_options=options)
     def tissue_stress(
-        pressure: wp.array2d(dtype=scalar),
-        Qxx: wp.array2d(dtype=scalar),
-        Qxy: wp.array2d(dtype=scalar),
+        pressure: wp.array(dtype=scalar),
+        Qxx: wp.array(dtype=scalar),
+        Qxy: wp.array(dtype=scalar),
         replica_zeta: wp.array(dtype=scalar),  # zeta of each replica (rows b Ly .. (b+1) Ly - 1)
+        Lx: int,
         Ly: int,
-        sxx: wp.array2d(dtype=scalar),
-        sxy: wp.array2d(dtype=scalar),
-        syy: wp.array2d(dtype=scalar),
+        sxx: wp.array(dtype=scalar),
+        sxy: wp.array(dtype=scalar),
+        syy: wp.array(dtype=scalar),
     ):
         """sigma = -P I - zeta Q, per lattice site."""
-        y, x = wp.tid()
-        p = pressure[y, x]
-        zeta = replica_zeta[y // Ly]
-        sxx[y, x] = -p - zeta * Qxx[y, x]
-        sxy[y, x] = -zeta * Qxy[y, x]
-        syy[y, x] = -p + zeta * Qxx[y, x]
+        k = wp.tid()
+        p = pressure[k]
+        zeta = replica_zeta[k // (Lx * Ly)]
+        sxx[k] = -p - zeta * Qxx[k]
+        sxy[k] = -zeta * Qxy[k]
+        syy[k] = -p + zeta * Qxx[k]
 
     return clear_tissue, tissue_sums, tissue_stress

@@ -63,9 +63,13 @@ class TissueSums:
     def __init__(self, lattice):
         for name in self.FIELDS:
             setattr(self, name, lattice())
+        self._flat = {name: getattr(self, name).flatten() for name in self.FIELDS}  # what kernels index
+
+    def flat(self, *names) -> list:
+        return [self._flat[name] for name in names]
 
     def arrays(self) -> list:
-        return [getattr(self, name) for name in self.FIELDS]
+        return self.flat(*self.FIELDS)
 
 
 class Workspace:
@@ -133,6 +137,7 @@ class Stepper:
         # One block per cell (a single thread per cell on the serial CPU device, where threads are costly);
         # deterministic mode sizes its buffers for this default.
         self.block = 1 if device.is_cpu else CUDA_CELL_BLOCK
+        self._views = {}  # id -> (array, its flat view), see flat()
         self._graphs = {}  # (steps, parity at start) -> (CUDA graph, parity after), for self._graph_state
         self._graph_state = None
 
@@ -148,9 +153,21 @@ class Stepper:
     def trig(self):
         return [self.cos_x, self.sin_x, self.cos_y, self.sin_y]
 
+    def flat(self, a):
+        """The 1-d view of a contiguous array that patch kernels index (cached: launches and graphs reuse it)."""
+        hit = self._views.get(id(a))
+        if hit is None or hit[0] is not a:
+            hit = self._views[id(a)] = (a, a.flatten())
+        return hit[1]
+
     def launch_per_cell(self, kernel, inputs, outputs):
-        """Launch a patch kernel: one block of ``self.block`` lanes per cell, striding over its patch nodes."""
-        wp.launch(kernel, self.N * self.block, inputs + [self.block], outputs, device=self.device, block_dim=self.block)
+        """Launch a patch kernel: one block of ``self.block`` lanes per cell, striding over its patch nodes.
+        Patch buffers (N, P, P) go in flat (``kernels/stencil.py``)."""
+        def arg(a):
+            return self.flat(a) if isinstance(a, wp.array) and a.ndim == 3 else a
+
+        wp.launch(kernel, self.N * self.block, [arg(a) for a in inputs] + [self.block], [arg(a) for a in outputs],
+                  device=self.device, block_dim=self.block)
 
     # -- one evaluation of the rates -------------------------------------------------------------
     def evaluate(self, phi, theta, origin, update, y0=None, k1=None, h=0.0, rate=None, out=None, kernels=None):
@@ -160,15 +177,16 @@ class Stepper:
         of a step (Euler, Heun's corrector) the new phi goes, moved onto its recentred patch, into y0's phi."""
         k = kernels or self.kernels
         t, ws, m, s = k.terms, self.ws, self.model, self.scalar
-        sums = ws.tissue
-        self.launch_per_cell(k.tissue_sums, [phi, theta, origin, self.Ly], [sums.sum_phi2, sums.sum_phi, sums.Qxx, sums.Qxy, ws.area])
-        self.launch_per_cell(k.free_energy, [phi, origin, self.Ly, ws.area, sums.sum_phi2, self.coefficients,
-                                             s(4 * m.mu / m.A0), s(1 / m.A0), s(2 * m.kappa / m.lambda_)], [ws.dF, sums.pressure])
+        sums, shape = ws.tissue, [self.P, self.Lx, self.Ly]
+        self.launch_per_cell(k.tissue_sums, [phi, theta, origin, *shape], sums.flat("sum_phi2", "sum_phi", "Qxx", "Qxy") + [ws.area])
+        self.launch_per_cell(k.free_energy, [phi, origin, *shape, ws.area, *sums.flat("sum_phi2"), self.coefficients,
+                                             s(4 * m.mu / m.A0), s(1 / m.A0), s(2 * m.kappa / m.lambda_)],
+                             [ws.dF, *sums.flat("pressure")])
         if t.force or t.torque:
             # Per-cell integrals are stored, not accumulated: no zeroing needed.
-            self.launch_per_cell(k.force_and_torque, [phi, theta, origin, self.Ly, sums.pressure, sums.Qxx, sums.Qxy,
+            self.launch_per_cell(k.force_and_torque, [phi, theta, origin, *shape, *sums.flat("pressure", "Qxx", "Qxy"),
                                                       self.coefficients, s(1 / m.lambda_), s(1 / m.xi)],
-                                 [ws.force, ws.torque, sums.vx, sums.vy])
+                                 [ws.force, ws.torque, *sums.flat("vx", "vy")])
         self.launch_rate(k, phi, theta, origin, update, y0, k1, h, rate, out)
 
     def launch_rate(self, k, phi, theta, origin, update, y0=None, k1=None, h=0.0, rate=None, out=None):
@@ -181,7 +199,7 @@ class Stepper:
         out_phi, out_theta = out or (ws.phi_next, ws.theta_star)
         self.launch_per_cell(
             k.rate_update[update],
-            [phi, origin, self.Ly, ws.dF, ws.force, ws.torque, sums.vx, sums.vy, self.coefficients, s(1 / m.xi),
+            [phi, origin, self.P, self.Lx, self.Ly, ws.dF, ws.force, ws.torque, *sums.flat("vx", "vy"), self.coefficients, s(1 / m.xi),
              y0_phi, y0_theta, k1_phi, k1_theta, s(h), *self.trig, self.N * self.block],
             [ws.omega, rate_phi, rate_theta, out_phi, out_theta, y0_phi, ws.centre, *other.arrays()],
         )
@@ -201,10 +219,10 @@ class Stepper:
             self.evaluate(phi, theta, origin, U.EULER, h=dt, out=(ws.phi_next, theta))
         else:
             new_phi = self._rkl2_stages(phi, theta, origin)
-            self.launch_per_cell(self.centre_sums, [new_phi, origin, *self.trig], [ws.centre_sums])
+            self.launch_per_cell(self.centre_sums, [new_phi, origin, self.P, *self.trig], [ws.centre_sums])
             wp.launch(self.recentre, self.N, [ws.centre_sums, self.Lx, self.Ly, self.P // 2], [origin, ws.shift, ws.centre],
                       device=self.device)
-            self.launch_per_cell(self.shift_patches, [new_phi, ws.shift], [phi])
+            self.launch_per_cell(self.shift_patches, [new_phi, ws.shift, self.P], [phi])
         # Euler and Heun recentred the patches and moved phi there in their last kernel
 
     def _rkl2_stages(self, phi, theta, origin):
@@ -225,8 +243,8 @@ class Stepper:
             out_phi = bufs_phi[(j - 1) % 3]
             out_theta = theta if j == len(stages) + 1 else bufs_theta[(j - 1) % 3]
             coef = [s(mu), s(nu), s(1 - mu - nu), s(mu_t * dt), s(gamma_t * dt)]
-            wp.launch(self.stage_update, n, [cur_phi.flatten(), prev_phi.flatten(), phi.flatten(), ws.k2_phi.flatten(),
-                                             ws.k1_phi.flatten()] + coef, [out_phi.flatten()], device=dev)
+            wp.launch(self.stage_update, n, [self.flat(cur_phi), self.flat(prev_phi), self.flat(phi), self.flat(ws.k2_phi),
+                                             self.flat(ws.k1_phi)] + coef, [self.flat(out_phi)], device=dev)
             wp.launch(self.stage_update, self.N, [cur_theta, prev_theta, theta, ws.k2_theta, ws.k1_theta] + coef,
                       [out_theta], device=dev)
             prev_phi, prev_theta = cur_phi, cur_theta
@@ -253,7 +271,7 @@ class Stepper:
         """Every evaluation of a step leaves the next one's lattice sums zero; an output evaluation does not."""
         ws = self.ws
         if ws.dirty:
-            wp.launch(self.diagnostic_kernels.clear_tissue, (self.rows, self.Lx), [], ws.tissue.arrays(), device=self.device)
+            wp.launch(self.diagnostic_kernels.clear_tissue, self.rows * self.Lx, [], ws.tissue.arrays(), device=self.device)
             ws.dirty = False
 
     def _graph(self, state: State, steps: int):
@@ -281,12 +299,12 @@ class Stepper:
         ws.dirty = True
         wp.launch(
             self.diagnostic_kernels.tissue_stress,
-            (self.rows, self.Lx),
-            [ws.tissue.pressure, ws.tissue.Qxx, ws.tissue.Qxy, self.replica_zeta, self.Ly],
-            [ws.sxx, ws.sxy, ws.syy],
+            self.rows * self.Lx,
+            [*ws.tissue.flat("pressure", "Qxx", "Qxy"), self.replica_zeta, self.Lx, self.Ly],
+            [self.flat(ws.sxx), self.flat(ws.sxy), self.flat(ws.syy)],
             device=self.device,
         )
-        self.launch_per_cell(self.centre_sums, [state.phi, state.origin, *self.trig], [ws.centre_sums])
+        self.launch_per_cell(self.centre_sums, [state.phi, state.origin, self.P, *self.trig], [ws.centre_sums])
         return ws
 
     def health(self, state: State) -> np.ndarray:
