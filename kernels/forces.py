@@ -7,7 +7,7 @@ import functools
 
 import warp as wp
 
-from . import stencil
+from . import free_energy, stencil
 from .stencil import cell_and_lane, lattice_index, next_node, patch_node
 from .terms import Terms, module_options
 
@@ -15,6 +15,7 @@ from .terms import Terms, module_options
 @functools.cache
 def build(scalar, terms: Terms, nine_point: bool, deterministic_records: int = 0):
     neighbourhood, _, gradient, _ = stencil.build(scalar, nine_point)
+    _, pressure = free_energy.build(scalar, terms)
     vec3 = wp.types.vector(length=3, dtype=scalar)
 
     @wp.kernel(module="unique", module_options=module_options(deterministic_records))
@@ -25,10 +26,12 @@ def build(scalar, terms: Terms, nine_point: bool, deterministic_records: int = 0
         P: int,
         Lx: int,
         Ly: int,
-        pressure: wp.array(dtype=scalar),
+        sum_phi2: wp.array(dtype=scalar),
+        sum_phi4: wp.array(dtype=scalar),
         Qxx: wp.array(dtype=scalar),
         Qxy: wp.array(dtype=scalar),
         coefficients: wp.array2d(dtype=scalar),  # per cell, see warpcell.stepper.cell_coefficients
+        rep_coef: scalar,  # 2 kappa / lambda
         inv_lambda: scalar,
         inv_xi: scalar,
         block: int,
@@ -37,7 +40,7 @@ def build(scalar, terms: Terms, nine_point: bool, deterministic_records: int = 0
         vx: wp.array(dtype=scalar),
         vy: wp.array(dtype=scalar),
     ):
-        """F_i = sum P grad phi_i + zeta Q . grad phi_i;  tau_i = (1/lambda) sum phi_i Q_i ^ Q (one block per cell);
+        """F_i = sum P grad phi_i + zeta Q . grad phi_i (P from the tissue sums, ``kernels/free_energy.py``);  tau_i = (1/lambda) sum phi_i Q_i ^ Q (one block per cell);
         then, if the vorticity torque needs it, the tissue velocity v(x) = sum_i phi_i F_i / xi."""
         i, lane = cell_and_lane(wp.tid(), block)
         x0 = origin[i, 0]
@@ -60,7 +63,7 @@ def build(scalar, terms: Terms, nine_point: bool, deterministic_records: int = 0
             if wp.static(terms.force):
                 g = gradient(neighbourhood(phi, k, r, c, P))
                 if wp.static(terms.repulsion):
-                    pv = pressure[site]
+                    pv = pressure(sum_phi2[site], sum_phi4[site], rep_coef)
                     fx += pv * g[0]
                     fy += pv * g[1]
                 if wp.static(terms.active):

@@ -1,7 +1,8 @@
 """Rates of change (MODEL.md §4.5) fused with the explicit updates built on them (§5).
 
-The last kernel of an evaluation: per patch node d phi_i/dt = -dF/dphi_i - v_i . grad phi_i, and per
-cell the vorticity torque omega_i (from the same gradients) and d theta_i/dt = K tau_i + J omega_i,
+The last kernel of an evaluation: per patch node d phi_i/dt = -dF/dphi_i - v_i . grad phi_i (dF/dphi_i
+and grad phi_i from one stencil neighbourhood), and per cell the vorticity torque omega_i (from the same
+gradients) and d theta_i/dt = K tau_i + J omega_i,
 combined at once into the integrator's update (``Update``), so a stage's rate never makes a round
 trip through memory unless a later stage needs it. It also zeroes the *other* set of lattice
 accumulators (the lattice sums are double-buffered: this evaluation still reads its own set, the next
@@ -16,7 +17,7 @@ from enum import Enum
 
 import warp as wp
 
-from . import patches, stencil, tissue
+from . import free_energy, patches, stencil, tissue
 from .stencil import cell_and_lane, lattice_index, next_node, patch_node
 from .terms import Terms, module_options
 
@@ -42,7 +43,8 @@ class Update(Enum):
 @functools.cache
 def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool):
     """The fused rate-and-update kernel of one term set and update; ``clear`` zeroes the other lattice sums."""
-    neighbourhood, _, gradient, _ = stencil.build(scalar, nine_point)
+    neighbourhood, laplacian, gradient, _ = stencil.build(scalar, nine_point)
+    dF_dphi, _ = free_energy.build(scalar, terms)
     centre_terms, recentre_cell, shifted = patches.build_centre(scalar)
     clear_sums = tissue.build_clear(scalar, terms)
     moves = terms.force
@@ -56,12 +58,16 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool):
         P: int,
         Lx: int,
         Ly: int,
-        dF: wp.array(dtype=scalar),
+        area: wp.array(dtype=scalar),
         force: wp.array2d(dtype=scalar),
         torque: wp.array(dtype=scalar),
-        vx: wp.array(dtype=scalar),  # this evaluation's tissue velocity (for omega)
+        s2: wp.array(dtype=scalar),  # this evaluation's sum phi^2 (repulsion) and tissue velocity (omega)
+        vx: wp.array(dtype=scalar),
         vy: wp.array(dtype=scalar),
-        coefficients: wp.array2d(dtype=scalar),  # per cell (zeta, K, J, ...)
+        coefficients: wp.array2d(dtype=scalar),  # per cell (zeta, K, J, 8 gamma / lambda, 2 gamma lambda)
+        area_coef: scalar,  # 4 mu / A0
+        inv_A0: scalar,
+        rep_coef: scalar,  # 2 kappa / lambda
         inv_xi: scalar,
         y0_phi: wp.array(dtype=scalar),
         y0_theta: wp.array(dtype=scalar),
@@ -82,10 +88,10 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool):
         moved_phi: wp.array(dtype=scalar),  # at the end of a step: out_phi moved onto the new patch
         centre: wp.array2d(dtype=scalar),
         sum_phi2: wp.array(dtype=scalar),  # the other set of lattice sums, zeroed here
+        sum_phi4: wp.array(dtype=scalar),
         sum_phi: wp.array(dtype=scalar),
         Qxx: wp.array(dtype=scalar),
         Qxy: wp.array(dtype=scalar),
-        pressure: wp.array(dtype=scalar),
         vx_next: wp.array(dtype=scalar),
         vy_next: wp.array(dtype=scalar),
     ):
@@ -93,6 +99,11 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool):
         x0 = origin[i, 0]  # read before the reduction below, after which lane 0 may move the origin
         y0 = origin[i, 1]
         row0 = origin[i, 2]
+        ch_bulk = coefficients[i, 3]
+        ch_grad = coefficients[i, 4]
+        area_term = scalar(0.0)
+        if wp.static(terms.area):
+            area_term = area_coef * (scalar(1.0) - area[i] * inv_A0)
         ux = scalar(0.0)
         uy = scalar(0.0)
         if wp.static(moves):
@@ -107,13 +118,14 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool):
         c = c0
         for j in range(lane, P * P, block):
             k = base + j
-            d = -dF[k]
+            hood = neighbourhood(phi, k, r, c, P)
+            site = lattice_index(x0, y0, row0, r, c, Lx, Ly)
+            d = -dF_dphi(hood[0], laplacian(hood), s2[site], ch_bulk, ch_grad, area_term, rep_coef)
             if wp.static(moves or spins):
-                g = gradient(neighbourhood(phi, k, r, c, P))
+                g = gradient(hood)
                 if wp.static(moves):
                     d = d - (ux * g[0] + uy * g[1])
                 if wp.static(spins):
-                    site = lattice_index(x0, y0, row0, r, c, Lx, Ly)
                     w += vx[site] * g[1] - vy[site] * g[0]
             if wp.static(update.stores_rate):
                 rate_phi[k] = d
@@ -131,7 +143,7 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool):
             # the other set was last read by the previous evaluation: zero it for the next one, site by site
             # over the whole lattice (a patch-node clear would write each site ~P^2 N / L^2 times)
             for site in range(wp.tid(), sum_phi2.shape[0], n_threads):
-                clear_sums(site, sum_phi2, sum_phi, Qxx, Qxy, pressure, vx_next, vy_next)
+                clear_sums(site, sum_phi2, sum_phi4, sum_phi, Qxx, Qxy, vx_next, vy_next)
         if wp.static(spins):
             w = wp.tile_sum(wp.tile(w))[0]  # every lane holds the block's sum
         if wp.static(update.ends_step):

@@ -1,4 +1,4 @@
-"""Tissue fields on the full lattice: sums over cells (MODEL.md §4 step 1) and the stress.
+"""Tissue fields on the full lattice: sums over cells (MODEL.md §4 step 1), the pressure and the stress.
 
 Launch layout (same source on every device, see ``warpcell.stepper``): every patch kernel runs one
 block of ``block`` threads per cell (``dim = N * block``); the lanes stride over the patch nodes, and
@@ -11,6 +11,7 @@ import functools
 
 import warp as wp
 
+from . import free_energy
 from .stencil import cell_and_lane, lattice_index, next_node, patch_node
 from .terms import Terms, module_options
 
@@ -23,22 +24,22 @@ def build_clear(scalar, terms: Terms):
     def clear_sums(
         k: int,
         sum_phi2: wp.array(dtype=scalar),
+        sum_phi4: wp.array(dtype=scalar),
         sum_phi: wp.array(dtype=scalar),
         Qxx: wp.array(dtype=scalar),
         Qxy: wp.array(dtype=scalar),
-        pressure: wp.array(dtype=scalar),
         vx: wp.array(dtype=scalar),
         vy: wp.array(dtype=scalar),
     ):
         zero = scalar(0.0)
         sum_phi2[k] = zero
+        if wp.static(terms.repulsion):
+            sum_phi4[k] = zero
         if wp.static(terms.nematic):
             Qxx[k] = zero
             Qxy[k] = zero
         if wp.static(terms.diagnostics):
             sum_phi[k] = zero
-        if wp.static(terms.repulsion):
-            pressure[k] = zero
         if wp.static(terms.vorticity_torque):
             vx[k] = zero
             vy[k] = zero
@@ -50,6 +51,7 @@ def build_clear(scalar, terms: Terms):
 def build(scalar, terms: Terms, deterministic_records: int = 0):
     options = module_options(deterministic_records)
     clear_sums = build_clear(scalar, terms)
+    _, pressure_at = free_energy.build(scalar, terms)
 
     @wp.kernel(module="unique", module_options=options)
     def tissue_sums(
@@ -61,12 +63,14 @@ def build(scalar, terms: Terms, deterministic_records: int = 0):
         Ly: int,
         block: int,
         sum_phi2: wp.array(dtype=scalar),
+        sum_phi4: wp.array(dtype=scalar),
         sum_phi: wp.array(dtype=scalar),
         Qxx: wp.array(dtype=scalar),
         Qxy: wp.array(dtype=scalar),
         area: wp.array(dtype=scalar),
     ):
-        """A_i = sum phi_i^2 and the tissue sums sum(phi^2), Q (and sum(phi) for output)."""
+        """A_i = sum phi_i^2 and the tissue sums sum(phi^2), sum(phi^4) (for the pressure), Q (and sum(phi)
+        for output)."""
         i, lane = cell_and_lane(wp.tid(), block)
         x0 = origin[i, 0]
         y0 = origin[i, 1]
@@ -81,6 +85,8 @@ def build(scalar, terms: Terms, deterministic_records: int = 0):
             p = phi[base + j]
             site = lattice_index(x0, y0, row0, r, c, Lx, Ly)
             wp.atomic_add(sum_phi2, site, p * p)
+            if wp.static(terms.repulsion):
+                wp.atomic_add(sum_phi4, site, (p * p) * (p * p))
             if wp.static(terms.nematic):
                 wp.atomic_add(Qxx, site, p * c2)
                 wp.atomic_add(Qxy, site, p * s2)
@@ -95,32 +101,36 @@ def build(scalar, terms: Terms, deterministic_records: int = 0):
     @wp.kernel(module="unique", module_options=options)
     def clear_tissue(
         sum_phi2: wp.array(dtype=scalar),
+        sum_phi4: wp.array(dtype=scalar),
         sum_phi: wp.array(dtype=scalar),
         Qxx: wp.array(dtype=scalar),
         Qxy: wp.array(dtype=scalar),
-        pressure: wp.array(dtype=scalar),
         vx: wp.array(dtype=scalar),
         vy: wp.array(dtype=scalar),
     ):
         """Zero every lattice accumulator this term set uses, in one launch instead of one memset each."""
-        clear_sums(wp.tid(), sum_phi2, sum_phi, Qxx, Qxy, pressure, vx, vy)
+        clear_sums(wp.tid(), sum_phi2, sum_phi4, sum_phi, Qxx, Qxy, vx, vy)
 
     @wp.kernel(module="unique", module_options=options)
     def tissue_stress(
-        pressure: wp.array(dtype=scalar),
+        sum_phi2: wp.array(dtype=scalar),
+        sum_phi4: wp.array(dtype=scalar),
         Qxx: wp.array(dtype=scalar),
         Qxy: wp.array(dtype=scalar),
+        rep_coef: scalar,  # 2 kappa / lambda
         replica_zeta: wp.array(dtype=scalar),  # zeta of each replica (rows b Ly .. (b+1) Ly - 1)
         Lx: int,
         Ly: int,
+        pressure: wp.array(dtype=scalar),
         sxx: wp.array(dtype=scalar),
         sxy: wp.array(dtype=scalar),
         syy: wp.array(dtype=scalar),
     ):
-        """sigma = -P I - zeta Q, per lattice site."""
+        """The pressure P and sigma = -P I - zeta Q, per lattice site (for output)."""
         k = wp.tid()
-        p = pressure[k]
+        p = pressure_at(sum_phi2[k], sum_phi4[k], rep_coef)
         zeta = replica_zeta[k // (Lx * Ly)]
+        pressure[k] = p
         sxx[k] = -p - zeta * Qxx[k]
         sxy[k] = -zeta * Qxy[k]
         syy[k] = -p + zeta * Qxx[k]

@@ -291,7 +291,7 @@ class Simulation:
         cy = (np.arctan2(sums[:, 3], sums[:, 2]) * Ly / (2 * np.pi)) % Ly
         force = ws.force.numpy()
         t = ws.tissue
-        fields = dict(phi_sum=t.sum_phi, Qxx=t.Qxx, Qxy=t.Qxy, vx=t.vx, vy=t.vy, pressure=t.pressure,
+        fields = dict(phi_sum=t.sum_phi, Qxx=t.Qxx, Qxy=t.Qxy, vx=t.vx, vy=t.vy, pressure=ws.pressure,
                       sigma_xx=ws.sxx, sigma_xy=ws.sxy, sigma_yy=ws.syy)
         cells = dict(x=cx, y=cy, area=ws.area.numpy(), theta=self.state.theta.numpy(), vx=force[:, 0] / m.xi,
                      vy=force[:, 1] / m.xi, Fx=force[:, 0], Fy=force[:, 1], tau=ws.torque.numpy(), omega=ws.omega.numpy())

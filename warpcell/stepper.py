@@ -1,9 +1,9 @@
 """The stepper: one evaluation of the rates (MODEL.md §4) and the explicit time steps built on it (§5).
 
-An evaluation is four launches, one per global dependency: tissue sums; dF/dphi and the pressure;
-forces, torques and the tissue velocity; the fused rate-and-update (omega, the integrator's update,
-the clearing of the other set of lattice sums and, at the end of a step, the recentred patch). A
-Heun step is two evaluations, eight launches. All buffers are allocated once, so a step is a fixed
+An evaluation is three launches, one per global dependency: the tissue sums; forces, torques and
+the tissue velocity (the pressure comes from the tissue sums); the fused rate-and-update (dF/dphi,
+omega, the integrator's update, the clearing of the other set of lattice sums and, at the end of a
+step, the recentred patch). A Heun step is two evaluations, six launches. All buffers are allocated once, so a step is a fixed
 sequence of launches; on CUDA ``GRAPH_STEPS`` steps are recorded once as a CUDA graph and replayed.
 """
 
@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import warp as wp
 
-from warpcell.kernels import checks, forces, free_energy, patches, rates, tissue
+from warpcell.kernels import checks, forces, patches, rates, tissue
 from warpcell.parameters import ModelParameters, Numerics
 from warpcell.state import State
 
@@ -47,7 +47,6 @@ class _Kernels:
     def __init__(self, scalar, terms, nine_point: bool, records: int, clear: bool = True):
         self.terms, self.clears = terms, clear
         self.clear_tissue, self.tissue_sums, self.tissue_stress = tissue.build(scalar, terms, records)
-        self.free_energy = free_energy.build(scalar, terms, nine_point, records)
         self.force_and_torque = forces.build(scalar, terms, nine_point, records)
         self.rate_update = {u: rates.build(scalar, terms, nine_point, u, clear) for u in rates.Update}
 
@@ -58,7 +57,7 @@ class _Kernels:
 class TissueSums:
     """One set of lattice accumulators (Ly x Lx each, replicas stacked along y)."""
 
-    FIELDS = ("sum_phi2", "sum_phi", "Qxx", "Qxy", "pressure", "vx", "vy")
+    FIELDS = ("sum_phi2", "sum_phi4", "sum_phi", "Qxx", "Qxy", "vx", "vy")
 
     def __init__(self, lattice):
         for name in self.FIELDS:
@@ -91,9 +90,8 @@ class Workspace:
         self.sums = (TissueSums(lattice), TissueSums(lattice))
         self.parity = 0
         self.dirty = False  # ``tissue`` holds an output evaluation's values: clear before the next step
-        self.sxx, self.sxy, self.syy = lattice(), lattice(), lattice()
+        self.pressure, self.sxx, self.sxy, self.syy = lattice(), lattice(), lattice(), lattice()  # output only
         self.area, self.force, self.torque, self.omega = cells(), cells(2), cells(), cells()
-        self.dF = patches_()
         self.k1_phi, self.k2_phi, self.phi_star, self.phi_next = patches_(), patches_(), patches_(), patches_()
         self.k1_theta, self.k2_theta, self.theta_star = cells(), cells(), cells()
         self.centre_sums = cells(4)
@@ -178,14 +176,12 @@ class Stepper:
         k = kernels or self.kernels
         t, ws, m, s = k.terms, self.ws, self.model, self.scalar
         sums, shape = ws.tissue, [self.P, self.Lx, self.Ly]
-        self.launch_per_cell(k.tissue_sums, [phi, theta, origin, *shape], sums.flat("sum_phi2", "sum_phi", "Qxx", "Qxy") + [ws.area])
-        self.launch_per_cell(k.free_energy, [phi, origin, *shape, ws.area, *sums.flat("sum_phi2"), self.coefficients,
-                                             s(4 * m.mu / m.A0), s(1 / m.A0), s(2 * m.kappa / m.lambda_)],
-                             [ws.dF, *sums.flat("pressure")])
+        self.launch_per_cell(k.tissue_sums, [phi, theta, origin, *shape],
+                             sums.flat("sum_phi2", "sum_phi4", "sum_phi", "Qxx", "Qxy") + [ws.area])
         if t.force or t.torque:
             # Per-cell integrals are stored, not accumulated: no zeroing needed.
-            self.launch_per_cell(k.force_and_torque, [phi, theta, origin, *shape, *sums.flat("pressure", "Qxx", "Qxy"),
-                                                      self.coefficients, s(1 / m.lambda_), s(1 / m.xi)],
+            self.launch_per_cell(k.force_and_torque, [phi, theta, origin, *shape, *sums.flat("sum_phi2", "sum_phi4", "Qxx", "Qxy"),
+                                                      self.coefficients, s(2 * m.kappa / m.lambda_), s(1 / m.lambda_), s(1 / m.xi)],
                                  [ws.force, ws.torque, *sums.flat("vx", "vy")])
         self.launch_rate(k, phi, theta, origin, update, y0, k1, h, rate, out)
 
@@ -199,7 +195,8 @@ class Stepper:
         out_phi, out_theta = out or (ws.phi_next, ws.theta_star)
         self.launch_per_cell(
             k.rate_update[update],
-            [phi, origin, self.P, self.Lx, self.Ly, ws.dF, ws.force, ws.torque, *sums.flat("vx", "vy"), self.coefficients, s(1 / m.xi),
+            [phi, origin, self.P, self.Lx, self.Ly, ws.area, ws.force, ws.torque, *sums.flat("sum_phi2", "vx", "vy"),
+             self.coefficients, s(4 * m.mu / m.A0), s(1 / m.A0), s(2 * m.kappa / m.lambda_), s(1 / m.xi),
              y0_phi, y0_theta, k1_phi, k1_theta, s(h), *self.trig, self.N * self.block],
             [ws.omega, rate_phi, rate_theta, out_phi, out_theta, y0_phi, ws.centre, *other.arrays()],
         )
@@ -300,8 +297,9 @@ class Stepper:
         wp.launch(
             self.diagnostic_kernels.tissue_stress,
             self.rows * self.Lx,
-            [*ws.tissue.flat("pressure", "Qxx", "Qxy"), self.replica_zeta, self.Lx, self.Ly],
-            [self.flat(ws.sxx), self.flat(ws.sxy), self.flat(ws.syy)],
+            [*ws.tissue.flat("sum_phi2", "sum_phi4", "Qxx", "Qxy"), self.scalar(2 * self.model.kappa / self.model.lambda_),
+             self.replica_zeta, self.Lx, self.Ly],
+            [self.flat(ws.pressure), self.flat(ws.sxx), self.flat(ws.sxy), self.flat(ws.syy)],
             device=self.device,
         )
         self.launch_per_cell(self.centre_sums, [state.phi, state.origin, self.P, *self.trig], [ws.centre_sums])
