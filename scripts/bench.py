@@ -20,10 +20,10 @@ from warpcell.device import resolve_device  # noqa: E402
 from warpcell.scene import load_preset  # noqa: E402
 
 RANDOM_MAX = 60000  # larger scenes start from the triangular lattice
-# the paper preset's model and dt, read from warpcell/scenes/paper.toml (its mu was 3 in the rows of
-# 2026-12-13: same kernels, same cost)
+# the paper preset's model, dt and patch, read from warpcell/scenes/paper.toml (in the rows of session 2
+# its mu was 3 and its patch the automatic 41; mu does not change the cost, the patch does: P^2)
 _PRESET = load_preset("paper")
-PAPER = {**_PRESET["model"], "dt": _PRESET["numerics"]["dt"]}
+PAPER = {**_PRESET["model"], "dt": _PRESET["numerics"]["dt"], "patch": _PRESET["cells"]["patch"]}
 
 
 def copy_bandwidth(device, nbytes=1 << 30) -> float:
@@ -66,9 +66,11 @@ def kernel_profile(sim, steps: int = 5) -> None:
 
 
 def bench(n_cells: int, device: str, steps: int, precision: str, integrator: str, block: int | None = None,
-          deterministic: bool = False, profile: bool = False, max_seconds: float = 10.0):
+          deterministic: bool = False, profile: bool = False, max_seconds: float = 10.0, patch: int | None = None):
     L = int(round(400 * math.sqrt(n_cells / 896)))
     params = {**PAPER, "precision": precision, "integrator": integrator, "deterministic": deterministic}
+    if patch is not None:
+        params["patch"] = patch
     init = "random" if n_cells <= RANDOM_MAX else "triangular"  # random placement is O(N^2)
     sim = warpcell.Simulation.seeded(n_cells, L, L, params, init=init, seed=1, device=device)
     if block is not None:
@@ -98,8 +100,8 @@ def bench(n_cells: int, device: str, steps: int, precision: str, integrator: str
 
 
 def bench_replicas(n_replicas: int, device: str, steps: int, precision: str, integrator: str):
-    steps = max(10, steps // 4)  # a batch of 100 paper scenes is slow per step
     """Replica-steps/s of the 896-cell paper scene: n_replicas batched in the same launches vs one alone."""
+    steps = max(10, steps // 4)  # a batch of 100 paper scenes is slow per step
     params = {**PAPER, "precision": precision, "integrator": integrator}
     rates = {}
     for label, count in (("alone", 1), ("batched", n_replicas)):
@@ -130,6 +132,7 @@ def main(argv=None):
     ap.add_argument("--deterministic", choices=["off", "on", "both"], default="off",
                     help="numerics.deterministic: fixed-order lattice sums on CUDA")
     ap.add_argument("--profile", action="store_true", help="also print GPU time per kernel")
+    ap.add_argument("--patch", type=int, default=None, help="patch side (default: the paper preset's; 0: automatic)")
     ap.add_argument("--block", type=int, nargs="+", default=[None],
                     help="threads per cell (default: 1 on CPU, warpcell.stepper.CUDA_CELL_BLOCK on CUDA)")
     args = ap.parse_args(argv)
@@ -141,7 +144,8 @@ def main(argv=None):
     determinism = {"off": [False], "on": [True], "both": [False, True]}[args.deterministic]
     for n in args.cells:
         for mode, det in [(m, d) for m in modes for d in determinism]:
-            r = bench(n, args.device, args.steps, args.precision, args.integrator, mode, det, args.profile, args.max_seconds)
+            r = bench(n, args.device, args.steps, args.precision, args.integrator, mode, det, args.profile, args.max_seconds,
+                      args.patch)
             r["roofline_fraction"] = r["achieved_GBps"] * 1e9 / bw
             rows.append(r)
             print(f"N={r['cells']:>8} L={r['L']:>6} P={r['P']} block={r['block']} det={int(r['deterministic'])} steps/s={r['steps_per_s']:10.1f} "

@@ -31,11 +31,12 @@ def test_preset_keeps_cells_intact(device, name, overrides, t_run):
 
 @pytest.mark.slow
 def test_paper_preset_keeps_every_cell_past_the_mu3_extrusion(device):
-    """The full paper scene past t = 632, where mu = 3 squeezed a cell out, and t = 820, where mu = 6 let a
-    cell reach its patch edge (slow: ~25 min on the CPU, seconds on CUDA:
+    """The full paper scene past t = 632, where mu = 3 squeezed a cell out, t = 820, where mu = 6 let a
+    cell reach its patch edge, and t = 1336, where the automatic 41 x 41 patch did (the monitor would
+    stop the run; slow: ~40 min on the CPU, seconds on CUDA:
     WARPCELL_TEST_DEVICE=cuda pytest -m slow tests/test_presets.py)."""
     scene = apply_overrides(load_preset("paper"), [f"run.device={device}"])
     sim = driver.build_simulation(scene)
-    sim.step(round(1000.0 / scene["numerics"]["dt"]))
+    sim.step(round(1500.0 / scene["numerics"]["dt"]))
     area, phi_max = _intact(sim)
     assert area.min() > 0.3 and phi_max.min() > 0.9, (area.min(), phi_max.min())
