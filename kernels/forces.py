@@ -7,7 +7,7 @@ import functools
 
 import warp as wp
 
-from . import free_energy, stencil
+from . import free_energy, scatter, stencil
 from .stencil import cell_and_lane, lattice_index, next_node, patch_node
 from .terms import Terms, module_options
 
@@ -16,7 +16,10 @@ from .terms import Terms, module_options
 def build(scalar, terms: Terms, nine_point: bool, deterministic_records: int = 0):
     neighbourhood, _, gradient, _ = stencil.build(scalar, nine_point)
     _, pressure = free_energy.build(scalar, terms)
+    _, add2 = scatter.build(scalar, deterministic_records > 0)
+    vec2 = wp.types.vector(length=2, dtype=scalar)
     vec3 = wp.types.vector(length=3, dtype=scalar)
+    vec4 = wp.types.vector(length=4, dtype=scalar)
 
     @wp.kernel(module="unique", module_options=module_options(deterministic_records))
     def force_and_torque(
@@ -26,10 +29,7 @@ def build(scalar, terms: Terms, nine_point: bool, deterministic_records: int = 0
         P: int,
         Lx: int,
         Ly: int,
-        sum_phi2: wp.array(dtype=scalar),
-        sum_phi4: wp.array(dtype=scalar),
-        Qxx: wp.array(dtype=scalar),
-        Qxy: wp.array(dtype=scalar),
+        sums: wp.array(dtype=vec4),  # (sum phi^2, sum phi^4, Qxx, Qxy) per site
         coefficients: wp.array2d(dtype=scalar),  # per cell, see warpcell.stepper.cell_coefficients
         rep_coef: scalar,  # 2 kappa / lambda
         inv_lambda: scalar,
@@ -37,8 +37,7 @@ def build(scalar, terms: Terms, nine_point: bool, deterministic_records: int = 0
         block: int,
         force: wp.array2d(dtype=scalar),
         torque: wp.array(dtype=scalar),
-        vx: wp.array(dtype=scalar),
-        vy: wp.array(dtype=scalar),
+        velocity: wp.array(dtype=vec2),
     ):
         """F_i = sum P grad phi_i + zeta Q . grad phi_i (P from the tissue sums, ``kernels/free_energy.py``);  tau_i = (1/lambda) sum phi_i Q_i ^ Q (one block per cell);
         then, if the vorticity torque needs it, the tissue velocity v(x) = sum_i phi_i F_i / xi."""
@@ -60,19 +59,18 @@ def build(scalar, terms: Terms, nine_point: bool, deterministic_records: int = 0
         for j in range(lane, P * P, block):
             k = base + j
             site = lattice_index(x0, y0, row0, r, c, Lx, Ly)
+            q = sums[site]
             if wp.static(terms.force):
                 g = gradient(neighbourhood(phi, k, r, c, P))
                 if wp.static(terms.repulsion):
-                    pv = pressure(sum_phi2[site], sum_phi4[site], rep_coef)
+                    pv = pressure(q[0], q[1], rep_coef)
                     fx += pv * g[0]
                     fy += pv * g[1]
                 if wp.static(terms.active):
-                    qxx = Qxx[site]
-                    qxy = Qxy[site]
-                    fx += zeta * (qxx * g[0] + qxy * g[1])
-                    fy += zeta * (qxy * g[0] - qxx * g[1])
+                    fx += zeta * (q[2] * g[0] + q[3] * g[1])
+                    fy += zeta * (q[3] * g[0] - q[2] * g[1])
             if wp.static(terms.torque):
-                tq += phi[k] * (c2 * Qxy[site] - s2 * Qxx[site])
+                tq += phi[k] * (c2 * q[3] - s2 * q[2])
             r, c = next_node(r, c, dr, dc, P)
         if wp.static(terms.force or terms.torque):
             total = wp.tile_sum(wp.tile(vec3(fx, fy, tq), preserve_type=True))[0]  # every lane holds the block's sums
@@ -90,8 +88,7 @@ def build(scalar, terms: Terms, nine_point: bool, deterministic_records: int = 0
                 for j in range(lane, P * P, block):
                     p = phi[base + j]
                     site = lattice_index(x0, y0, row0, r, c, Lx, Ly)
-                    wp.atomic_add(vx, site, p * ux)
-                    wp.atomic_add(vy, site, p * uy)
+                    add2(velocity, site, vec2(p * ux, p * uy))
                     r, c = next_node(r, c, dr, dc, P)
 
     return force_and_torque

@@ -50,6 +50,7 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool):
     moves = terms.force
     spins = terms.vorticity_torque
     vec4 = wp.types.vector(length=4, dtype=scalar)
+    vec2 = wp.types.vector(length=2, dtype=scalar)
 
     @wp.kernel(module="unique", module_options=module_options())
     def rate_update(
@@ -61,9 +62,8 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool):
         area: wp.array(dtype=scalar),
         force: wp.array2d(dtype=scalar),
         torque: wp.array(dtype=scalar),
-        s2: wp.array(dtype=scalar),  # this evaluation's sum phi^2 (repulsion) and tissue velocity (omega)
-        vx: wp.array(dtype=scalar),
-        vy: wp.array(dtype=scalar),
+        sums: wp.array(dtype=vec4),  # this evaluation's tissue sums (sum phi^2 for the repulsion)
+        velocity: wp.array(dtype=vec2),  # and its tissue velocity (for omega)
         coefficients: wp.array2d(dtype=scalar),  # per cell (zeta, K, J, 8 gamma / lambda, 2 gamma lambda)
         area_coef: scalar,  # 4 mu / A0
         inv_A0: scalar,
@@ -87,13 +87,9 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool):
         out_theta: wp.array(dtype=scalar),
         moved_phi: wp.array(dtype=scalar),  # at the end of a step: out_phi moved onto the new patch
         centre: wp.array2d(dtype=scalar),
-        sum_phi2: wp.array(dtype=scalar),  # the other set of lattice sums, zeroed here
-        sum_phi4: wp.array(dtype=scalar),
-        sum_phi: wp.array(dtype=scalar),
-        Qxx: wp.array(dtype=scalar),
-        Qxy: wp.array(dtype=scalar),
-        vx_next: wp.array(dtype=scalar),
-        vy_next: wp.array(dtype=scalar),
+        next_sums: wp.array(dtype=vec4),  # the other set of lattice sums, zeroed here
+        next_sum_phi: wp.array(dtype=scalar),
+        next_velocity: wp.array(dtype=vec2),
     ):
         i, lane = cell_and_lane(wp.tid(), block)
         x0 = origin[i, 0]  # read before the reduction below, after which lane 0 may move the origin
@@ -112,7 +108,7 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool):
         r0, c0 = patch_node(lane, P)
         dr, dc = patch_node(block, P)
         base = i * P * P
-        sums = vec4()  # centre-of-mass sums
+        com = vec4()  # centre-of-mass sums
         w = scalar(0.0)  # omega_i
         r = r0
         c = c0
@@ -120,13 +116,14 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool):
             k = base + j
             hood = neighbourhood(phi, k, r, c, P)
             site = lattice_index(x0, y0, row0, r, c, Lx, Ly)
-            d = -dF_dphi(hood[0], laplacian(hood), s2[site], ch_bulk, ch_grad, area_term, rep_coef)
+            d = -dF_dphi(hood[0], laplacian(hood), sums[site][0], ch_bulk, ch_grad, area_term, rep_coef)
             if wp.static(moves or spins):
                 g = gradient(hood)
                 if wp.static(moves):
                     d = d - (ux * g[0] + uy * g[1])
                 if wp.static(spins):
-                    w += vx[site] * g[1] - vy[site] * g[0]
+                    v = velocity[site]
+                    w += v[0] * g[1] - v[1] * g[0]
             if wp.static(update.stores_rate):
                 rate_phi[k] = d
             new = scalar(0.0)
@@ -137,19 +134,19 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool):
             if wp.static(update != Update.RATE):
                 out_phi[k] = new
             if wp.static(update.ends_step):
-                sums += centre_terms(new, x0 + c, y0 + r, cos_x, sin_x, cos_y, sin_y)
+                com += centre_terms(new, x0 + c, y0 + r, cos_x, sin_x, cos_y, sin_y)
             r, c = next_node(r, c, dr, dc, P)
         if wp.static(clear):
             # the other set was last read by the previous evaluation: zero it for the next one, site by site
             # over the whole lattice (a patch-node clear would write each site ~P^2 N / L^2 times)
-            for site in range(wp.tid(), sum_phi2.shape[0], n_threads):
-                clear_sums(site, sum_phi2, sum_phi4, sum_phi, Qxx, Qxy, vx_next, vy_next)
+            for site in range(wp.tid(), next_sums.shape[0], n_threads):
+                clear_sums(site, next_sums, next_sum_phi, next_velocity)
         if wp.static(spins):
             w = wp.tile_sum(wp.tile(w))[0]  # every lane holds the block's sum
         if wp.static(update.ends_step):
             # the reduction is a block barrier: every lane's out_phi is written and every read of the
             # origin and of moved_phi (y0 or the stage input) is done, so the block may move its patch
-            s = wp.tile_sum(wp.tile(sums, preserve_type=True))[0]
+            s = wp.tile_sum(wp.tile(com, preserve_type=True))[0]
             cx, cy, ox, oy, dx, dy = recentre_cell(s[0], s[1], s[2], s[3], x0, y0, Lx, Ly, P // 2)
             r = r0
             c = c0

@@ -4,14 +4,16 @@ Launch layout (same source on every device, see ``warpcell.stepper``): every pat
 block of ``block`` threads per cell (``dim = N * block``); the lanes stride over the patch nodes, and
 per-cell integrals (here A_i) are reduced with ``wp.tile_sum``, so an integral is one plain store
 instead of P^2 contended atomics. On the serial CPU device ``block = 1``: one thread walks a patch.
-Patch buffers and lattice fields are flat (``kernels/stencil.py``).
+Patch buffers and lattice fields are flat (``kernels/stencil.py``). The lattice accumulators are
+``sums`` = (sum phi^2, sum phi^4, Qxx, Qxy) per site, one 4-vector, and ``velocity`` = (vx, vy), so a
+node adds each with one vector reduction (``kernels/scatter.py``); sum phi is for output only.
 """
 
 import functools
 
 import warp as wp
 
-from . import free_energy
+from . import free_energy, scatter
 from .stencil import cell_and_lane, lattice_index, next_node, patch_node
 from .terms import Terms, module_options
 
@@ -19,30 +21,16 @@ from .terms import Terms, module_options
 @functools.cache
 def build_clear(scalar, terms: Terms):
     """clear_sums(k, ...): zero, at flat lattice site k, every accumulator this term set uses."""
+    vec4 = wp.types.vector(length=4, dtype=scalar)
+    vec2 = wp.types.vector(length=2, dtype=scalar)
 
     @wp.func
-    def clear_sums(
-        k: int,
-        sum_phi2: wp.array(dtype=scalar),
-        sum_phi4: wp.array(dtype=scalar),
-        sum_phi: wp.array(dtype=scalar),
-        Qxx: wp.array(dtype=scalar),
-        Qxy: wp.array(dtype=scalar),
-        vx: wp.array(dtype=scalar),
-        vy: wp.array(dtype=scalar),
-    ):
-        zero = scalar(0.0)
-        sum_phi2[k] = zero
-        if wp.static(terms.repulsion):
-            sum_phi4[k] = zero
-        if wp.static(terms.nematic):
-            Qxx[k] = zero
-            Qxy[k] = zero
+    def clear_sums(k: int, sums: wp.array(dtype=vec4), sum_phi: wp.array(dtype=scalar), velocity: wp.array(dtype=vec2)):
+        sums[k] = vec4()
         if wp.static(terms.diagnostics):
-            sum_phi[k] = zero
+            sum_phi[k] = scalar(0.0)
         if wp.static(terms.vorticity_torque):
-            vx[k] = zero
-            vy[k] = zero
+            velocity[k] = vec2()
 
     return clear_sums
 
@@ -52,6 +40,9 @@ def build(scalar, terms: Terms, deterministic_records: int = 0):
     options = module_options(deterministic_records)
     clear_sums = build_clear(scalar, terms)
     _, pressure_at = free_energy.build(scalar, terms)
+    add4, _ = scatter.build(scalar, deterministic_records > 0)
+    vec4 = wp.types.vector(length=4, dtype=scalar)
+    vec2 = wp.types.vector(length=2, dtype=scalar)
 
     @wp.kernel(module="unique", module_options=options)
     def tissue_sums(
@@ -62,11 +53,8 @@ def build(scalar, terms: Terms, deterministic_records: int = 0):
         Lx: int,
         Ly: int,
         block: int,
-        sum_phi2: wp.array(dtype=scalar),
-        sum_phi4: wp.array(dtype=scalar),
+        sums: wp.array(dtype=vec4),
         sum_phi: wp.array(dtype=scalar),
-        Qxx: wp.array(dtype=scalar),
-        Qxy: wp.array(dtype=scalar),
         area: wp.array(dtype=scalar),
     ):
         """A_i = sum phi_i^2 and the tissue sums sum(phi^2), sum(phi^4) (for the pressure), Q (and sum(phi)
@@ -83,40 +71,25 @@ def build(scalar, terms: Terms, deterministic_records: int = 0):
         a = scalar(0.0)
         for j in range(lane, P * P, block):
             p = phi[base + j]
+            p2 = p * p
             site = lattice_index(x0, y0, row0, r, c, Lx, Ly)
-            wp.atomic_add(sum_phi2, site, p * p)
-            if wp.static(terms.repulsion):
-                wp.atomic_add(sum_phi4, site, (p * p) * (p * p))
-            if wp.static(terms.nematic):
-                wp.atomic_add(Qxx, site, p * c2)
-                wp.atomic_add(Qxy, site, p * s2)
+            add4(sums, site, vec4(p2, p2 * p2, p * c2, p * s2))
             if wp.static(terms.diagnostics):
                 wp.atomic_add(sum_phi, site, p)
-            a += p * p
+            a += p2
             r, c = next_node(r, c, dr, dc, P)
         total = wp.tile_sum(wp.tile(a))
         if lane == 0:
             area[i] = total[0]
 
     @wp.kernel(module="unique", module_options=options)
-    def clear_tissue(
-        sum_phi2: wp.array(dtype=scalar),
-        sum_phi4: wp.array(dtype=scalar),
-        sum_phi: wp.array(dtype=scalar),
-        Qxx: wp.array(dtype=scalar),
-        Qxy: wp.array(dtype=scalar),
-        vx: wp.array(dtype=scalar),
-        vy: wp.array(dtype=scalar),
-    ):
+    def clear_tissue(sums: wp.array(dtype=vec4), sum_phi: wp.array(dtype=scalar), velocity: wp.array(dtype=vec2)):
         """Zero every lattice accumulator this term set uses, in one launch instead of one memset each."""
-        clear_sums(wp.tid(), sum_phi2, sum_phi4, sum_phi, Qxx, Qxy, vx, vy)
+        clear_sums(wp.tid(), sums, sum_phi, velocity)
 
     @wp.kernel(module="unique", module_options=options)
     def tissue_stress(
-        sum_phi2: wp.array(dtype=scalar),
-        sum_phi4: wp.array(dtype=scalar),
-        Qxx: wp.array(dtype=scalar),
-        Qxy: wp.array(dtype=scalar),
+        sums: wp.array(dtype=vec4),
         rep_coef: scalar,  # 2 kappa / lambda
         replica_zeta: wp.array(dtype=scalar),  # zeta of each replica (rows b Ly .. (b+1) Ly - 1)
         Lx: int,
@@ -128,11 +101,12 @@ def build(scalar, terms: Terms, deterministic_records: int = 0):
     ):
         """The pressure P and sigma = -P I - zeta Q, per lattice site (for output)."""
         k = wp.tid()
-        p = pressure_at(sum_phi2[k], sum_phi4[k], rep_coef)
+        s = sums[k]
+        p = pressure_at(s[0], s[1], rep_coef)
         zeta = replica_zeta[k // (Lx * Ly)]
         pressure[k] = p
-        sxx[k] = -p - zeta * Qxx[k]
-        sxy[k] = -zeta * Qxy[k]
-        syy[k] = -p + zeta * Qxx[k]
+        sxx[k] = -p - zeta * s[2]
+        sxy[k] = -zeta * s[3]
+        syy[k] = -p + zeta * s[2]
 
     return clear_tissue, tissue_sums, tissue_stress

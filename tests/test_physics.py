@@ -133,8 +133,8 @@ def test_vorticity_torque_has_sign_of_vorticity(device):
     st, ws = sim.stepper, sim.stepper.ws
     X, Y = np.meshgrid(np.arange(L), np.arange(L))
     for Omega in (0.01, -0.02):
-        ws.tissue.vx.assign(-Omega * (Y - 20.0))  # a prescribed flow, read by the last kernel of an evaluation
-        ws.tissue.vy.assign(Omega * (X - 20.0))
+        # a prescribed flow, read by the last kernel of an evaluation
+        ws.tissue.velocity.assign(np.stack([-Omega * (Y - 20.0), Omega * (X - 20.0)], axis=-1))
         st.launch_rate(st.diagnostic_kernels, sim.state.phi, sim.state.theta, sim.state.origin, Update.RATE)
         omega = ws.omega.numpy()[0]
         assert np.sign(omega) == np.sign(Omega)

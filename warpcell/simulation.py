@@ -11,6 +11,7 @@ from dataclasses import replace
 from typing import Any, Callable, Mapping
 
 import numpy as np
+import warp as wp
 
 from warpcell import initial
 from warpcell.device import resolve_device, resolve_dtype
@@ -291,11 +292,13 @@ class Simulation:
         cy = (np.arctan2(sums[:, 3], sums[:, 2]) * Ly / (2 * np.pi)) % Ly
         force = ws.force.numpy()
         t = ws.tissue
-        fields = dict(phi_sum=t.sum_phi, Qxx=t.Qxx, Qxy=t.Qxy, vx=t.vx, vy=t.vy, pressure=ws.pressure,
-                      sigma_xx=ws.sxx, sigma_xy=ws.sxy, sigma_yy=ws.syy)
+        sums, velocity = t.sums.numpy(), t.velocity.numpy()
+        fields = dict(phi_sum=t.sum_phi, Qxx=sums[..., 2], Qxy=sums[..., 3], vx=velocity[..., 0], vy=velocity[..., 1],
+                      pressure=ws.pressure, sigma_xx=ws.sxx, sigma_xy=ws.sxy, sigma_yy=ws.syy)
         cells = dict(x=cx, y=cy, area=ws.area.numpy(), theta=self.state.theta.numpy(), vx=force[:, 0] / m.xi,
                      vy=force[:, 1] / m.xi, Fx=force[:, 0], Fy=force[:, 1], tau=ws.torque.numpy(), omega=ws.omega.numpy())
-        out = {"fields": {k: v.numpy().copy() for k, v in fields.items()}, "cells": {k: np.array(v) for k, v in cells.items()}}
+        out = {"fields": {k: np.array(v.numpy() if isinstance(v, wp.array) else v) for k, v in fields.items()},
+               "cells": {k: np.array(v) for k, v in cells.items()}}
         self._diag_cache = (self.state.step, out)
         return out
 

@@ -55,13 +55,16 @@ class _Kernels:
 
 
 class TissueSums:
-    """One set of lattice accumulators (Ly x Lx each, replicas stacked along y)."""
+    """One set of lattice accumulators (Ly x Lx each, replicas stacked along y): ``sums`` = (sum phi^2,
+    sum phi^4, Qxx, Qxy) and ``velocity`` = (vx, vy) as vectors per site (``kernels/tissue.py``), and
+    sum phi (output only)."""
 
-    FIELDS = ("sum_phi2", "sum_phi4", "sum_phi", "Qxx", "Qxy", "vx", "vy")
+    FIELDS = ("sums", "sum_phi", "velocity")
 
-    def __init__(self, lattice):
-        for name in self.FIELDS:
-            setattr(self, name, lattice())
+    def __init__(self, lattice, scalar):
+        self.sums = lattice(wp.types.vector(length=4, dtype=scalar))
+        self.sum_phi = lattice(scalar)
+        self.velocity = lattice(wp.types.vector(length=2, dtype=scalar))
         self._flat = {name: getattr(self, name).flatten() for name in self.FIELDS}  # what kernels index
 
     def flat(self, *names) -> list:
@@ -75,8 +78,8 @@ class Workspace:
     """Scratch arrays of one stepper: tissue fields, per-cell integrals and the integrator's stages."""
 
     def __init__(self, N: int, P: int, Lx: int, Ly: int, scalar, device):
-        def lattice():
-            return wp.zeros((Ly, Lx), dtype=scalar, device=device)
+        def lattice(dtype=scalar):
+            return wp.zeros((Ly, Lx), dtype=dtype, device=device)
 
         def patches_():
             return wp.zeros((N, P, P), dtype=scalar, device=device)
@@ -87,7 +90,7 @@ class Workspace:
         # Two sets of lattice sums: an evaluation fills ``sums[parity]`` and, in its last kernel, zeroes the
         # other set and flips the parity (its own set is still being read there). Invariant: the set of the
         # next evaluation, ``tissue``, is zero, except after an output evaluation (``dirty``).
-        self.sums = (TissueSums(lattice), TissueSums(lattice))
+        self.sums = (TissueSums(lattice, scalar), TissueSums(lattice, scalar))
         self.parity = 0
         self.dirty = False  # ``tissue`` holds an output evaluation's values: clear before the next step
         self.pressure, self.sxx, self.sxy, self.syy = lattice(), lattice(), lattice(), lattice()  # output only
@@ -176,13 +179,12 @@ class Stepper:
         k = kernels or self.kernels
         t, ws, m, s = k.terms, self.ws, self.model, self.scalar
         sums, shape = ws.tissue, [self.P, self.Lx, self.Ly]
-        self.launch_per_cell(k.tissue_sums, [phi, theta, origin, *shape],
-                             sums.flat("sum_phi2", "sum_phi4", "sum_phi", "Qxx", "Qxy") + [ws.area])
+        self.launch_per_cell(k.tissue_sums, [phi, theta, origin, *shape], sums.flat("sums", "sum_phi") + [ws.area])
         if t.force or t.torque:
             # Per-cell integrals are stored, not accumulated: no zeroing needed.
-            self.launch_per_cell(k.force_and_torque, [phi, theta, origin, *shape, *sums.flat("sum_phi2", "sum_phi4", "Qxx", "Qxy"),
-                                                      self.coefficients, s(2 * m.kappa / m.lambda_), s(1 / m.lambda_), s(1 / m.xi)],
-                                 [ws.force, ws.torque, *sums.flat("vx", "vy")])
+            self.launch_per_cell(k.force_and_torque, [phi, theta, origin, *shape, *sums.flat("sums"), self.coefficients,
+                                                      s(2 * m.kappa / m.lambda_), s(1 / m.lambda_), s(1 / m.xi)],
+                                 [ws.force, ws.torque, *sums.flat("velocity")])
         self.launch_rate(k, phi, theta, origin, update, y0, k1, h, rate, out)
 
     def launch_rate(self, k, phi, theta, origin, update, y0=None, k1=None, h=0.0, rate=None, out=None):
@@ -195,7 +197,7 @@ class Stepper:
         out_phi, out_theta = out or (ws.phi_next, ws.theta_star)
         self.launch_per_cell(
             k.rate_update[update],
-            [phi, origin, self.P, self.Lx, self.Ly, ws.area, ws.force, ws.torque, *sums.flat("sum_phi2", "vx", "vy"),
+            [phi, origin, self.P, self.Lx, self.Ly, ws.area, ws.force, ws.torque, *sums.flat("sums", "velocity"),
              self.coefficients, s(4 * m.mu / m.A0), s(1 / m.A0), s(2 * m.kappa / m.lambda_), s(1 / m.xi),
              y0_phi, y0_theta, k1_phi, k1_theta, s(h), *self.trig, self.N * self.block],
             [ws.omega, rate_phi, rate_theta, out_phi, out_theta, y0_phi, ws.centre, *other.arrays()],
@@ -297,7 +299,7 @@ class Stepper:
         wp.launch(
             self.diagnostic_kernels.tissue_stress,
             self.rows * self.Lx,
-            [*ws.tissue.flat("sum_phi2", "sum_phi4", "Qxx", "Qxy"), self.scalar(2 * self.model.kappa / self.model.lambda_),
+            [*ws.tissue.flat("sums"), self.scalar(2 * self.model.kappa / self.model.lambda_),
              self.replica_zeta, self.Lx, self.Ly],
             [self.flat(ws.pressure), self.flat(ws.sxx), self.flat(ws.sxy), self.flat(ws.syy)],
             device=self.device,

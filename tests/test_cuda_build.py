@@ -1,0 +1,42 @@
+"""Every kernel build compiles for a Hopper GPU (sm_90) with no GPU present: Warp's NVRTC compiles the
+CUDA source to PTX on the CPU machine, so a kernel that only the CUDA compiler would reject fails CI,
+not the first GPU run."""
+
+import pytest
+import warp as wp
+
+from warpcell.kernels import checks, patches, rates
+from warpcell.kernels.terms import Terms
+from warpcell.stepper import _Kernels
+
+
+def _builds(scalar, records):
+    for terms in (Terms(), Terms(diagnostics=True), Terms(active=False, alignment=False, vorticity=False)):
+        ks = _Kernels(scalar, terms, False, records, clear=not terms.diagnostics)
+        yield from ks.all()
+    yield from _Kernels(scalar, Terms(), True, records).all()  # the 9-point stencil
+    yield from patches.build(scalar)
+    yield rates.build_stage_update(scalar)
+    yield checks.build(scalar)
+
+
+def _ptx(kernel, tmp_path) -> str:
+    paths = wp.compile_aot_module(kernel.module, arch=90, module_dir=str(tmp_path), use_ptx=True)
+    return paths[0].read_bytes().decode("latin-1")
+
+
+@pytest.mark.parametrize("scalar", [wp.float32, wp.float64])
+@pytest.mark.parametrize("records", [0, 8], ids=["default", "deterministic"])
+def test_every_kernel_compiles_for_sm90(scalar, records, tmp_path):
+    for kernel in _builds(scalar, records):
+        assert ".entry" in _ptx(kernel, tmp_path / kernel.key), kernel.key
+
+
+def test_float32_lattice_sums_use_one_vector_reduction_per_node(tmp_path):
+    """kernels/scatter.py: on sm_90, float32 tissue sums and velocities are single red.v4 / red.v2
+    instructions; float64 and deterministic mode keep per-component atomics."""
+    fast = _Kernels(wp.float32, Terms(), False, 0)
+    assert "red.global.add.v4.f32" in _ptx(fast.tissue_sums, tmp_path / "a")
+    assert "red.global.add.v2.f32" in _ptx(fast.force_and_torque, tmp_path / "b")
+    for other in (_Kernels(wp.float64, Terms(), False, 0), _Kernels(wp.float32, Terms(), False, 8)):
+        assert "red.global.add.v4" not in _ptx(other.tissue_sums, tmp_path / "c" / str(id(other)))
