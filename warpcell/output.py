@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from concurrent.futures import ThreadPoolExecutor
@@ -11,13 +12,32 @@ from warpcell.checkpoint import save_checkpoint
 from warpcell.trajectory import TrajectoryWriter
 
 
+_FRAME_WRITER = None  # one writer thread per process, shared by every TrajectoryOutput (e.g. 100 replicas)
+
+
+def _frame_writer() -> ThreadPoolExecutor:
+    global _FRAME_WRITER
+    if _FRAME_WRITER is None:
+        _FRAME_WRITER = ThreadPoolExecutor(1, thread_name_prefix="warpcell-frames")
+    return _FRAME_WRITER
+
+
+def _forget_frame_writer() -> None:
+    global _FRAME_WRITER
+    _FRAME_WRITER = None  # a forked child has no copy of the parent's thread: it starts its own
+
+
+os.register_at_fork(after_in_child=_forget_frame_writer)
+
+
 class TrajectoryOutput:
     """Appends the tissue fields and per-cell series of the current (checked) state as one frame.
 
-    The frame is copied off the device at once; with ``background`` (the default) a writer thread
-    compresses and stores it while the simulation steps on, at most ``MAX_PENDING`` frames behind.
-    ``flush`` waits for them: ``Simulation.run`` flushes before every checkpoint (so a checkpoint
-    never names a step whose frames are not in the store) and when it returns or raises.
+    The frame is copied off the device at once; with ``background`` (the default) the process's
+    writer thread compresses and stores it while the simulation steps on, at most ``MAX_PENDING``
+    frames of this output behind (one thread serves every output, in the order frames were handed
+    over). ``flush`` waits for them: ``Simulation.run`` flushes before every checkpoint (so a
+    checkpoint never names a step whose frames are not in the store) and when it returns or raises.
     """
 
     MAX_PENDING = 2
@@ -25,7 +45,7 @@ class TrajectoryOutput:
     def __init__(self, writer: TrajectoryWriter, background: bool = True):
         self.writer = writer
         self.last_step = writer.last_step  # read here, not from the writer a thread may be using
-        self._pool = ThreadPoolExecutor(1, thread_name_prefix="warpcell-frames") if background else None
+        self._pool = _frame_writer() if background else None
         self._pending = []
 
     def __call__(self, sim) -> None:
