@@ -26,11 +26,13 @@ This module does not import Warp: it works on numpy arrays and plain dicts.
 
 from __future__ import annotations
 
+import asyncio
 import math
 import os
 from typing import Any, Iterable
 
 import numpy as np
+from zarr.core.sync import sync
 
 from . import __version__
 from .errors import StoreError
@@ -54,6 +56,19 @@ CELL_PREFIX = "cell_"
 _RESERVED = {"format", "format_version", "warpcell_version", "Lx", "Ly", "N", "dtype",
              "field_names", "cell_names", "frames_complete"}
 _CKE = {"name": "default", "configuration": {"separator": "/"}}
+
+
+async def _grow_and_write_all(arrays_and_values, i: int) -> None:
+    """Grow every time-dimensioned array to i + 1 frames and write its frame i, all at once on zarr's
+    event loop: one round trip per frame instead of two per array, and the arrays' chunks are
+    compressed and stored concurrently."""
+
+    async def one(a, value):
+        aa = a.async_array
+        await aa.resize((i + 1, *aa.shape[1:]))
+        await aa.setitem(i, value)
+
+    await asyncio.gather(*(one(a, v) for a, v in arrays_and_values))
 
 
 def _fsync(path: str) -> None:
@@ -308,10 +323,7 @@ class TrajectoryWriter:
         data["time"] = np.array(time, dtype=np.float64)
         data["step"] = np.array(step, dtype=np.int64)
         i = self._fc
-        for name, v in data.items():
-            a = self._arrays[name]
-            a.resize((i + 1, *a.shape[1:]))
-            a[i] = v
+        sync(_grow_and_write_all([(self._arrays[name], v) for name, v in data.items()], i))
         if self._fsync:
             for name, a in self._arrays.items():
                 if name in data:
