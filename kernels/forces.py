@@ -14,7 +14,7 @@ from .terms import Terms, module_options
 
 @functools.cache
 def build(scalar, terms: Terms, nine_point: bool, deterministic_records: int = 0):
-    neighbourhood, _, gradient, _ = stencil.build(scalar, nine_point)
+    neighbourhood, _, gradient = stencil.build(scalar, nine_point)
     _, pressure = free_energy.build(scalar, terms)
     _, add2 = scatter.build(scalar, deterministic_records > 0)
     vec2 = wp.types.vector(length=2, dtype=scalar)

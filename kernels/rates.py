@@ -43,7 +43,7 @@ class Update(Enum):
 @functools.cache
 def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool):
     """The fused rate-and-update kernel of one term set and update; ``clear`` zeroes the other lattice sums."""
-    neighbourhood, laplacian, gradient, _ = stencil.build(scalar, nine_point)
+    neighbourhood, laplacian, gradient = stencil.build(scalar, nine_point)
     dF_dphi, _ = free_energy.build(scalar, terms)
     centre_terms, recentre_cell, shifted = patches.build_centre(scalar)
     clear_sums = tissue.build_clear(scalar, terms)

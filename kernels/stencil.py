@@ -112,4 +112,4 @@ def build(scalar, nine_point: bool):
         else:
             return vec2((h[1] - h[2]) * scalar(0.5), (h[3] - h[4]) * scalar(0.5))
 
-    return neighbourhood, laplacian, gradient, vec2
+    return neighbourhood, laplacian, gradient
