@@ -5,6 +5,7 @@ import time
 
 import numpy as np
 import pytest
+import zarr
 
 from test_driver import assert_same_run, small_scene
 from warpcell import driver, output
@@ -39,6 +40,8 @@ def test_checkpoints_wait_for_slow_frames_and_the_store_equals_a_synchronous_run
     every = driver.steps_of(scene, scene["output"]["frame_every"], "frame_every")
     assert len(seen) > 3 and all(last == step - step % every for step, last in seen), seen  # no frame missing
     assert_same_run(sync, store)
+    raw = zarr.open_group(store, mode="r")  # the flush at the end of the run trimmed the arrays to the frames
+    assert raw["phi_sum"].shape[0] == raw["step"].shape[0] == raw.attrs["frames_complete"] == len(open_trajectory(store))
 
 
 def test_a_failed_frame_write_is_raised_in_the_simulation_thread(tmp_path, monkeypatch):

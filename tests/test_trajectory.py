@@ -284,7 +284,7 @@ def test_store_with_checkpoints_subdir(tmp_path):
     from warpcell.checkpoint import load_checkpoint, save_checkpoint
 
     p = tmp_path / "s"
-    make(p, 2)
+    make(p, 2).close()  # closing trims the arrays to the complete frames (they grow 16 at a time)
     save_checkpoint(p / "checkpoints", {"a": np.arange(3)}, {"step": 5})
     t = open_trajectory(p, verify=True)
     assert t.n_frames == 2
@@ -292,6 +292,24 @@ def test_store_with_checkpoints_subdir(tmp_path):
     xr = pytest.importorskip("xarray")
     ds = xr.open_zarr(p, consolidated=False)
     assert "a" not in ds and ds.sizes["time"] == 2
+
+
+def test_arrays_grow_in_blocks_and_trim_to_the_complete_frames(tmp_path):
+    """Arrays grow GROW_FRAMES at a time (one metadata write per array per block): between trims the
+    fill frames past frames_complete are invisible to readers, and trim() / close() removes them."""
+    import zarr
+
+    p = tmp_path / "s"
+    w = make(p, 3)
+    raw = zarr.open_group(p, mode="r")
+    assert raw["phi_sum"].shape[0] == TrajectoryWriter.GROW_FRAMES and raw["cell_x"].shape[0] == TrajectoryWriter.GROW_FRAMES
+    assert len(open_trajectory(p, verify=True)) == 3
+    w.trim()
+    assert all(zarr.open_group(p, mode="r")[n].shape[0] == 3 for n in ("phi_sum", "cell_x", "time", "step"))
+    w.append(*frame(3))  # grows again after a trim
+    w.close()
+    assert all(zarr.open_group(p, mode="r")[n].shape[0] == 4 for n in ("phi_sum", "cell_x", "time", "step"))
+    np.testing.assert_array_equal(open_trajectory(p, verify=True).step, [frame(k)[1] for k in range(4)])
 
 
 def test_io_modules_do_not_import_warp():

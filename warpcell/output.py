@@ -61,9 +61,11 @@ class TrajectoryOutput:
             self._pending.pop(0).result()  # re-raises a failed write here, in the simulation's thread
 
     def flush(self) -> None:
-        """Wait until every frame handed over is in the store (re-raising a failed write)."""
+        """Wait until every frame handed over is in the store (re-raising a failed write), and trim the
+        store's arrays to its frames (``TrajectoryWriter.trim``)."""
         while self._pending:
             self._pending.pop(0).result()
+        self.writer.trim()
 
 
 class Checkpointer:

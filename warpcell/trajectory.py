@@ -16,10 +16,11 @@ Per-cell arrays carry the prefix ``cell_`` (``x``, ``y``, ``vx``, ``vy`` would c
 lattice dimensions and fields). ``xarray.open_zarr(STORE, consolidated=False)`` opens the whole
 store as one dataset with dims ``time, y, x, cell``.
 
-Crash safety: each append first grows every time-dimensioned array by one frame and writes its
-chunk (zarr writes each file to a temporary name and renames it), and only then sets
-``frames_complete``. Frames at index >= ``frames_complete`` are incomplete (NaN fill): readers
-ignore them; :meth:`TrajectoryWriter.open` truncates them before appending.
+Crash safety: each append writes the frame's chunk of every time-dimensioned array (zarr writes
+each file to a temporary name and renames it; the arrays grow ``GROW_FRAMES`` frames at a time), and
+only then sets ``frames_complete``. Frames at index >= ``frames_complete`` are incomplete (NaN fill):
+readers ignore them; :meth:`TrajectoryWriter.trim` (called before every checkpoint and at the end of
+a run) and :meth:`TrajectoryWriter.open` remove them.
 
 This module does not import Warp: it works on numpy arrays and plain dicts.
 """
@@ -58,17 +59,22 @@ _RESERVED = {"format", "format_version", "warpcell_version", "Lx", "Ly", "N", "d
 _CKE = {"name": "default", "configuration": {"separator": "/"}}
 
 
-async def _grow_and_write_all(arrays_and_values, i: int) -> None:
-    """Grow every time-dimensioned array to i + 1 frames and write its frame i, all at once on zarr's
-    event loop: one round trip per frame instead of two per array, and the arrays' chunks are
-    compressed and stored concurrently."""
+async def _write_frame(arrays_and_values, i: int, grow: int | None) -> None:
+    """Write frame i of every time-dimensioned array (first growing each to ``grow`` frames, if given),
+    all at once on zarr's event loop: one round trip per frame instead of two per array, and the
+    arrays' chunks are compressed and stored concurrently."""
 
     async def one(a, value):
         aa = a.async_array
-        await aa.resize((i + 1, *aa.shape[1:]))
+        if grow is not None:
+            await aa.resize((grow, *aa.shape[1:]))
         await aa.setitem(i, value)
 
     await asyncio.gather(*(one(a, v) for a, v in arrays_and_values))
+
+
+async def _resize_all(arrays, frames: int) -> None:
+    await asyncio.gather(*(a.async_array.resize((frames, *a.shape[1:])) for a in arrays))
 
 
 def _fsync(path: str) -> None:
@@ -167,6 +173,8 @@ def _check_root(path: str, mode: str):
 class TrajectoryWriter:
     """Appends frames to a trajectory store. Use :meth:`create` or :meth:`open`."""
 
+    GROW_FRAMES = 16  # arrays grow by this many frames at once: one metadata write per array per 16 frames
+
     def __init__(self, path: str, group, attrs: dict, arrays: dict, fsync: bool):
         self.path = path
         self._g = group
@@ -178,6 +186,7 @@ class TrajectoryWriter:
         self.field_names = tuple(attrs["field_names"])
         self.cell_names = tuple(attrs["cell_names"])
         self._fc = int(attrs["frames_complete"])
+        self._capacity = int(arrays["step"].shape[0])  # frames the arrays are grown to (>= frames_complete)
         self._last_step = int(arrays["step"][self._fc - 1]) if self._fc else None
         self._closed = False
 
@@ -323,7 +332,9 @@ class TrajectoryWriter:
         data["time"] = np.array(time, dtype=np.float64)
         data["step"] = np.array(step, dtype=np.int64)
         i = self._fc
-        sync(_grow_and_write_all([(self._arrays[name], v) for name, v in data.items()], i))
+        grow = i + self.GROW_FRAMES if i >= self._capacity else None
+        sync(_write_frame([(self._arrays[name], v) for name, v in data.items()], i, grow))
+        self._capacity = grow or self._capacity
         if self._fsync:
             for name, a in self._arrays.items():
                 if name in data:
@@ -339,7 +350,16 @@ class TrajectoryWriter:
         self._last_step = step
         return i
 
+    def trim(self) -> None:
+        """Shrink the arrays to the complete frames (they grow ``GROW_FRAMES`` at a time): a store left
+        between trims holds fill frames past ``frames_complete``, which readers ignore."""
+        if self._capacity > self._fc:
+            sync(_resize_all(list(self._arrays.values()), self._fc))
+            self._capacity = self._fc
+
     def close(self) -> None:
+        if not self._closed:
+            self.trim()
         self._closed = True
 
     def __enter__(self) -> "TrajectoryWriter":
