@@ -1,10 +1,9 @@
 """Rates of change (MODEL.md §4.5) fused with the explicit updates built on them (§5).
 
 The last kernel of an evaluation: per patch node d phi_i/dt = -dF/dphi_i - v_i . grad phi_i (dF/dphi_i
-and grad phi_i from one stencil neighbourhood), and per cell the vorticity torque omega_i (from the same
-gradients) and d theta_i/dt = K tau_i + J omega_i,
-combined at once into the integrator's update (``Update``), so a stage's rate never makes a round
-trip through memory unless a later stage needs it. It also zeroes the *other* set of lattice
+and grad phi_i from one stencil neighbourhood), and per cell the vorticity torque omega_i (from the
+same gradients) and d theta_i/dt = K tau_i + J omega_i, combined at once into the integrator's update
+(``Update``), so a stage's rate never makes a round trip through memory unless a later stage needs it. It also zeroes the *other* set of lattice
 accumulators (the lattice sums are double-buffered: this evaluation still reads its own set, the next
 one uses the other; the threads stride over the whole lattice, once per site), so no evaluation needs
 a clearing launch. When it writes the new state of a full step, it also sums the centre of mass and
