@@ -74,6 +74,7 @@ async def _write_frame(arrays_and_values, i: int, grow: int | None) -> None:
 
 
 async def _resize_all(arrays, frames: int) -> None:
+    """Resize the time dimension of every array to ``frames`` (fill frames past the end go)."""
     await asyncio.gather(*(a.async_array.resize((frames, *a.shape[1:])) for a in arrays))
 
 
@@ -285,9 +286,7 @@ class TrajectoryWriter:
                 fc = keep
                 g.attrs["frames_complete"] = fc  # shrink the commit mark before the data
                 attrs["frames_complete"] = fc
-        for a in arrays.values():
-            if a.shape[0] > fc:
-                a.resize((fc, *a.shape[1:]))
+        sync(_resize_all([a for a in arrays.values() if a.shape[0] > fc], fc))
         return cls(p, g, attrs, arrays, fsync)
 
     # ------------------------------------------------------------------ writing
