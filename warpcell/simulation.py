@@ -11,7 +11,6 @@ from dataclasses import replace
 from typing import Any, Callable, Mapping
 
 import numpy as np
-import warp as wp
 
 from warpcell import initial
 from warpcell.device import resolve_device, resolve_dtype
@@ -293,12 +292,11 @@ class Simulation:
         force = ws.force.numpy()
         t = ws.tissue
         sums, velocity = t.sums.numpy(), t.velocity.numpy()
-        fields = dict(phi_sum=t.sum_phi, Qxx=sums[..., 2], Qxy=sums[..., 3], vx=velocity[..., 0], vy=velocity[..., 1],
-                      pressure=ws.pressure, sigma_xx=ws.sxx, sigma_xy=ws.sxy, sigma_yy=ws.syy)
+        fields = dict(phi_sum=t.sum_phi.numpy(), Qxx=sums[..., 2], Qxy=sums[..., 3], vx=velocity[..., 0], vy=velocity[..., 1],
+                      pressure=ws.pressure.numpy(), sigma_xx=ws.sxx.numpy(), sigma_xy=ws.sxy.numpy(), sigma_yy=ws.syy.numpy())
         cells = dict(x=cx, y=cy, area=ws.area.numpy(), theta=self.state.theta.numpy(), vx=force[:, 0] / m.xi,
                      vy=force[:, 1] / m.xi, Fx=force[:, 0], Fy=force[:, 1], tau=ws.torque.numpy(), omega=ws.omega.numpy())
-        out = {"fields": {k: np.array(v.numpy() if isinstance(v, wp.array) else v) for k, v in fields.items()},
-               "cells": {k: np.array(v) for k, v in cells.items()}}
+        out = {"fields": {k: np.array(v) for k, v in fields.items()}, "cells": {k: np.array(v) for k, v in cells.items()}}
         self._diag_cache = (self.state.step, out)
         return out
 
