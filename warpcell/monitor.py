@@ -39,7 +39,6 @@ def diagnose_health(health: np.ndarray, models: list[ModelParameters], sizes: li
         raise StabilityError(f"blow-up at {where}: {who} {what}; {cause}", cell=int(cell), step=step)
 
     A0 = np.repeat([m.A0 for m in models], sizes)
-    mu = {b: m.mu for b, m in enumerate(models)}
 
     if np.any(bad > 0):
         fail(np.argmax(bad > 0), "has non-finite values (NaN or inf)")
@@ -55,7 +54,7 @@ def diagnose_health(health: np.ndarray, models: list[ModelParameters], sizes: li
         fail(
             i,
             f"dissolved: area sum(phi^2) = {area[i]:.4g} < {numerics.area_min:g} A0",
-            f"likely cause: the area constraint mu = {mu[replica(i)]:g} is too weak to hold a cell (MODEL.md §7) or dt is too large",
+            f"likely cause: the area constraint mu = {models[replica(i)].mu:g} is too weak to hold a cell (MODEL.md §7) or dt is too large",
         )
     if np.any(edge > numerics.edge_max):
         i = int(np.argmax(edge))
