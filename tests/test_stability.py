@@ -19,6 +19,29 @@ def test_dt_far_too_large_raises_stability_error(device):
     assert err.value.step % sim.numerics.check_every == 0  # caught within one check interval
 
 
+def test_health_rows_match_numpy(device):
+    """Stepper.health (one block per cell) against NumPy on patches with a NaN, an inf angle and edge values."""
+    rng = np.random.default_rng(5)
+    sim = warpcell.Simulation.seeded(5, 64, 64, PASSIVE, seed=2, device=device)
+    N, P = sim.n_cells, sim.state.patch
+    phi = rng.uniform(-0.2, 1.1, (N, P, P)).astype(np.float32)
+    phi[1, 3, 4] = np.nan
+    phi[2, 0, 7], phi[2, P - 1, P - 1] = -0.9, np.inf
+    theta = np.zeros(N, np.float32)
+    theta[3] = np.inf
+    sim.state.phi.assign(phi)
+    sim.state.theta.assign(theta)
+    got = sim.stepper.health(sim.state)
+    finite = np.where(np.isfinite(phi), phi, np.nan).reshape(N, -1)
+    rim = np.ones((P, P), bool)
+    rim[1:-1, 1:-1] = False
+    edge = np.nanmax(np.abs(np.where(rim, np.where(np.isfinite(phi), phi, 0.0), 0.0)), axis=(1, 2))
+    want = np.stack([(~np.isfinite(phi)).sum(axis=(1, 2)) + ~np.isfinite(theta), np.nanmin(finite, axis=1),
+                     np.nanmax(finite, axis=1), edge, np.nansum(finite**2, axis=1)], axis=1)
+    np.testing.assert_array_equal(got[:, :4], want[:, :4])
+    np.testing.assert_allclose(got[:, 4], want[:, 4], rtol=1e-5)
+
+
 def test_stable_dt_does_not_raise(device):
     sim = warpcell.Simulation.from_fields(disc(64, (32, 32), 8)[None], [0.0], {**PASSIVE, "dt": 0.4}, device=device)
     sim.step(200)

@@ -309,5 +309,5 @@ class Stepper:
 
     def health(self, state: State) -> np.ndarray:
         """Per cell: [non-finite count, min phi, max phi, max |phi| on the patch edge, sum phi^2]."""
-        wp.launch(self.cell_health, self.N, [state.phi, state.theta], [self.ws.health], device=self.device)
+        self.launch_per_cell(self.cell_health, [state.phi, state.theta, self.P], [self.ws.health])
         return self.ws.health.numpy()
