@@ -47,7 +47,9 @@ def attach_outputs(sim: Simulation, scene: dict, writer: TrajectoryWriter, store
     sim.add_callback(Checkpointer(os.path.join(store, "checkpoints"), scene),
                      steps_of(scene, scene["output"]["checkpoint_every"], "output.checkpoint_every"))
     if progress:
-        sim.add_callback(Progress(steps_of(scene, scene["run"]["t_run"], "run.t_run")), scene["output"]["check_every"])
+        total, every = steps_of(scene, scene["run"]["t_run"], "run.t_run"), scene["output"]["check_every"]
+        # ~500 updates a run: a callback drains the GPU's queue of steps (Simulation._advance)
+        sim.add_callback(Progress(total), max(every, total // 500 // every * every))
 
 
 def start(scene: dict, store: str, *, device: str | None = None, overwrite: bool = False, progress: bool = False) -> Simulation:

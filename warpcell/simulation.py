@@ -196,16 +196,25 @@ class Simulation:
         """Advance n time steps, checking the cells' health every ``check_every`` steps and at the end."""
         self._advance(self.stepper, int(n), self.replica_models)
 
-    def _advance(self, stepper: Stepper, n: int, models: list[ModelParameters]) -> None:
-        every = self.numerics.check_every
+    def _advance(self, stepper: Stepper, n: int, models: list[ModelParameters], stop=None) -> bool:
+        """n steps with a health check every ``check_every`` steps and at the end; False if ``stop()``, asked
+        at each check, said stop (the state then ends on that check). On the GPU a check is read while the
+        next ``check_every`` steps run, and every check has been read when this returns."""
+        every, lookahead = self.numerics.check_every, int(self.device.is_cuda)
+        checks, stopped = [], False
         while n > 0:
             k = min(n, every - self.state.step % every)
             stepper.step(self.state, k)
             n -= k
             if self.state.step % every == 0 or n == 0:
-                diagnose_health(stepper.health(self.state), models, self.replica_sizes, self.numerics,
-                                self.state.step, self.state.time)
+                checks.append((stepper.request_health(self.state), self.state.step, self.state.time))
+                if stop is not None and stop():
+                    n, stopped = 0, True
+            while len(checks) > (lookahead if n > 0 else 0):
+                rows, step, time = checks.pop(0)
+                diagnose_health(rows(), models, self.replica_sizes, self.numerics, step, time)
         self._diag_cache = None
+        return not stopped
 
     def add_callback(self, callback: Callable[["Simulation"], Any], every: int) -> None:
         """Call ``callback(sim)`` whenever the step count is a multiple of ``every`` during ``run``."""
@@ -217,18 +226,17 @@ class Simulation:
         """Advance ``steps`` steps, calling each callback on its interval (after a passed health check).
         ``stop()`` is asked at every check boundary; returns False if it stopped the run early."""
         target = self.state.step + int(steps)
-        every = self.numerics.check_every
         try:
             while self.state.step < target:
                 step = self.state.step
-                nxt = min([target, step + every - step % every] + [step + e - step % e for e, _ in self.callbacks])
-                self.step(nxt - step)
+                nxt = min([target] + [step + e - step % e for e, _ in self.callbacks])
+                running = self._advance(self.stepper, nxt - step, self.replica_models, stop)
                 for e, callback in self.callbacks:
                     if self.state.step % e == 0:
                         if getattr(callback, "checkpoints", False):
                             self.flush_outputs()  # the frames up to this step are stored before it is checkpointed
                         callback(self)
-                if stop is not None and stop():
+                if not running:
                     return False
             return True
         finally:
