@@ -4,7 +4,7 @@
 # Expects warp-lang and zarr in /tmp/site (../shared/gpu/stage-wheels.sh).
 # There is no pip install there: /tmp/pkg mirrors the installed layout (kernels/ -> warpcell/kernels).
 # Knobs (environment): NO_TESTS, NO_BENCH, TEST_TIMEOUT, CELLS, STEPS, DET (off|on|both), PROFILE, BLOCK, PATCH,
-# RESTART (t_run of scripts/restart_identity.py), PAPER_RUN, REPLICAS, BIG_CELLS, BLOCK_SWEEP,
+# RESTART (t_run of scripts/restart_identity.py), PAPER_RUN (PAPER_ARGS: extra CLI arguments, PAPER_TAG: log name), REPLICAS, BIG_CELLS, BLOCK_SWEEP,
 # NCU (cell counts: Nsight Compute report of one step's kernels, scripts/profile_step.py).
 set -o pipefail
 OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"
@@ -22,9 +22,10 @@ if [ -n "$RESTART" ]; then  # kill -9 + resume vs straight runs, both modes
     | grep -v "^warpcell: .*cells on\|^warpcell: done\|^warpcell: resuming" | tee "$OUT/restart.log"
 fi
 if [ -n "$PAPER_RUN" ]; then  # the paper scene end to end through the CLI, output included (issue 7's 5 s target)
-  TIMEFORMAT="paper scene, full run through the CLI: %R s wall"
-  { time python3 -m warpcell run paper --out /tmp/paper.zarr --device cuda --overwrite --quiet ; } 2>&1 | tee "$OUT/paper_run.log"
-  du -sh /tmp/paper.zarr | tee -a "$OUT/paper_run.log"
+  TIMEFORMAT="paper scene, full run through the CLI${PAPER_ARGS:+ ($PAPER_ARGS)}: %R s wall"
+  { time python3 -m warpcell run paper --out /tmp/paper.zarr --device cuda --overwrite --quiet $PAPER_ARGS ; } 2>&1 \
+    | tee "$OUT/paper_run$PAPER_TAG.log"
+  du -sh /tmp/paper.zarr | tee -a "$OUT/paper_run$PAPER_TAG.log"
 fi
 [ -z "$REPLICAS" ] || bench --cells --replicas "$REPLICAS" 2>&1 | tee "$OUT/replicas.log"
 [ -z "$BIG_CELLS" ] || bench --cells $BIG_CELLS ${PROFILE:+--profile} --max-seconds 5 --csv "$OUT/bench_big.csv" 2>&1 | tee "$OUT/bench_big.log"

@@ -2,70 +2,102 @@
 
 from __future__ import annotations
 
+import atexit
 import os
 import sys
 import time
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
 
 from warpcell import __version__
 from warpcell.checkpoint import save_checkpoint
+from warpcell.frame_writer import FrameWriterProcess
 from warpcell.trajectory import TrajectoryWriter
 
 
-_FRAME_WRITER = None  # one writer thread per process, shared by every TrajectoryOutput (e.g. 100 replicas)
+class _FrameWriter:
+    """The process's frame writer: a child process that stores the frames (``warpcell.frame_writer``),
+    fed in order by one thread of this process, which waits for each reply so that the simulation's
+    thread never does. One serves every ``TrajectoryOutput`` of the process (e.g. 100 replicas)."""
+
+    def __init__(self):
+        self.thread = ThreadPoolExecutor(1, thread_name_prefix="warpcell-frames")
+        self.process = FrameWriterProcess()
+
+    def submit(self, op: str, path: str, *args) -> Future:
+        return self.thread.submit(self.process.call, op, path, *args)
+
+    def close(self) -> None:
+        self.thread.shutdown(wait=True)
+        self.process.close()
 
 
-def _frame_writer() -> ThreadPoolExecutor:
+_FRAME_WRITER: _FrameWriter | None = None
+
+
+def _frame_writer() -> _FrameWriter:
     global _FRAME_WRITER
     if _FRAME_WRITER is None:
-        _FRAME_WRITER = ThreadPoolExecutor(1, thread_name_prefix="warpcell-frames")
+        _FRAME_WRITER = _FrameWriter()
     return _FRAME_WRITER
+
+
+def _close_frame_writer() -> None:
+    if _FRAME_WRITER is not None:
+        _FRAME_WRITER.close()
 
 
 def _forget_frame_writer() -> None:
     global _FRAME_WRITER
-    _FRAME_WRITER = None  # a forked child has no copy of the parent's thread: it starts its own
+    _FRAME_WRITER = None  # a forked child has no copy of the parent's thread: it starts its own writer
 
 
 os.register_at_fork(after_in_child=_forget_frame_writer)
+atexit.register(_close_frame_writer)  # the child finishes what it was handed before this process exits
 
 
 class TrajectoryOutput:
     """Appends the tissue fields and per-cell series of the current (checked) state as one frame.
 
-    The frame is copied off the device at once; with ``background`` (the default) the process's
-    writer thread compresses and stores it while the simulation steps on, at most ``MAX_PENDING``
-    frames of this output behind (one thread serves every output, in the order frames were handed
-    over). ``flush`` waits for them: ``Simulation.run`` flushes before every checkpoint (so a
-    checkpoint never names a step whose frames are not in the store) and when it returns or raises.
+    The frame is copied off the device at once; with ``background`` (the default) the process's frame
+    writer stores it while the simulation steps on, at most ``MAX_PENDING`` frames of this output
+    behind, in the order frames were handed over. The store then belongs to the writer's child process
+    (``writer`` is trimmed and not used again). ``flush`` waits for the frames: ``Simulation.run``
+    flushes before every checkpoint (so a checkpoint never names a step whose frames are not in the
+    store) and when it returns or raises.
     """
 
     MAX_PENDING = 2
 
     def __init__(self, writer: TrajectoryWriter, background: bool = True):
         self.writer = writer
-        self.last_step = writer.last_step  # read here, not from the writer a thread may be using
-        self._pool = _frame_writer() if background else None
+        self.last_step = writer.last_step
+        self._server = _frame_writer() if background else None
         self._pending = []
+        if self._server is not None:
+            writer.trim()
+            self._pending.append(self._server.submit("open", writer.path, writer.fsync))
 
     def __call__(self, sim) -> None:
         if self.last_step == sim.step_count:
             return  # this step's frame is already there (a resumed run starts on it)
         frame = (sim.time, sim.step_count, sim.tissue_fields(), sim.cell_series())
         self.last_step = sim.step_count
-        if self._pool is None:
+        if self._server is None:
             self.writer.append(*frame)
             return
-        self._pending.append(self._pool.submit(self.writer.append, *frame))
+        self._pending.append(self._server.submit("append", self.writer.path, *frame))
         while len(self._pending) > self.MAX_PENDING or (self._pending and self._pending[0].done()):
             self._pending.pop(0).result()  # re-raises a failed write here, in the simulation's thread
 
     def flush(self) -> None:
         """Wait until every frame handed over is in the store (re-raising a failed write), and trim the
         store's arrays to its frames (``TrajectoryWriter.trim``)."""
+        if self._server is not None:
+            self._pending.append(self._server.submit("trim", self.writer.path))
         while self._pending:
             self._pending.pop(0).result()
-        self.writer.trim()
+        if self._server is None:
+            self.writer.trim()
 
 
 class Checkpointer:

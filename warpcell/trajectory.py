@@ -291,6 +291,11 @@ class TrajectoryWriter:
 
     # ------------------------------------------------------------------ writing
     @property
+    def fsync(self) -> bool:
+        """Whether every frame is fsynced before it is committed."""
+        return self._fsync
+
+    @property
     def last_step(self) -> int | None:
         """Step of the last complete frame (None if there is none)."""
         return self._last_step
