@@ -72,7 +72,7 @@ def test_clean_stop_and_resume_is_bit_exact(straight, tmp_path):
 
     sim_done = sim.run(200, stop=stop_after_a_while)
     assert not sim_done
-    next(cb for _, cb in sim.callbacks if type(cb).__name__ == "Checkpointer")(sim)
+    driver.write_checkpoints(sim)
     del sim
     sim2, scene2 = driver.resume(store)
     assert sim2.step_count == 70
@@ -95,9 +95,32 @@ def test_kill_minus_nine_and_resume_is_bit_exact(straight, tmp_path):
     proc.wait()
     _, meta = final_state(store)
     assert meta["step"] < 200, "the run should have been killed before its end"
+    assert open_trajectory(store).step[-1] >= meta["step"]  # the checkpoint's frames are stored
+    assert _writer_exits(proc.pid), "the killed run's writer process outlived it"
     r = cli("resume", store, "--quiet")
     assert r.returncode == 0, r.stderr
     assert_same_run(ref, store)
+
+
+def _writer_exits(parent: int, seconds: float = 5.0) -> bool:
+    """Whether the writer process of ``parent`` (``warpcell.writer_process``) is gone within ``seconds``."""
+    def alive():
+        for pid in filter(str.isdigit, os.listdir("/proc")):
+            try:
+                with open(f"/proc/{pid}/cmdline", "rb") as f:
+                    argv = f.read().split(b"\0")
+            except OSError:
+                continue
+            if b"warpcell.writer_process" in argv and str(parent).encode() in argv:
+                return True
+        return False
+
+    deadline = time.time() + seconds
+    while alive():
+        if time.time() > deadline:
+            return False
+        time.sleep(0.05)
+    return True
 
 
 def test_sigint_writes_checkpoint_and_exits_130(tmp_path):

@@ -7,17 +7,21 @@ import shutil
 import subprocess
 import sys
 
+import socket
+import threading
+from multiprocessing.connection import Connection
+
 import numpy as np
 import pytest
 import zarr
 
 from test_driver import assert_same_run, small_scene
-from warpcell import driver, output
-from warpcell.output import Checkpointer
-from warpcell.trajectory import open_trajectory
+from traj_kill import LX, LY, N, frame
+from warpcell import checkpoint, driver, output, writer_process
+from warpcell.trajectory import TrajectoryWriter, open_trajectory
 
 
-def test_checkpoints_wait_for_the_frames_and_the_store_equals_a_synchronous_run(tmp_path, monkeypatch):
+def test_the_store_equals_a_synchronous_run(tmp_path, monkeypatch):
     scene = small_scene()
     sync = str(tmp_path / "sync.zarr")
     monkeypatch.setattr(output.TrajectoryOutput.__init__, "__defaults__", (False,))  # synchronous writes
@@ -25,22 +29,38 @@ def test_checkpoints_wait_for_the_frames_and_the_store_equals_a_synchronous_run(
     assert driver.run_to_end(sim, scene)
     monkeypatch.undo()
 
-    save = Checkpointer.__call__
-    seen = []
-
-    def checking_save(self, sim):
-        seen.append((sim.step_count, int(open_trajectory(self.directory.rsplit("/checkpoints", 1)[0]).step[-1])))
-        save(self, sim)
-
-    monkeypatch.setattr(Checkpointer, "__call__", checking_save)
     store = str(tmp_path / "background.zarr")
     sim = driver.start(scene, store)
     assert driver.run_to_end(sim, scene)
-    every = driver.steps_of(scene, scene["output"]["frame_every"], "frame_every")
-    assert len(seen) > 3 and all(last == step - step % every for step, last in seen), seen  # no frame missing
     assert_same_run(sync, store)
     raw = zarr.open_group(store, mode="r")  # the flush at the end of the run trimmed the arrays to the frames
     assert raw["phi_sum"].shape[0] == raw["step"].shape[0] == raw.attrs["frames_complete"] == len(open_trajectory(store))
+
+
+def test_the_writer_stores_a_checkpoint_after_the_frames_handed_over_before_it(tmp_path, monkeypatch):
+    """The child serves requests in order: a checkpoint never names a step whose frames are not stored,
+    however far the requests run ahead of the replies (here: all sent before the first reply is read)."""
+    store = str(tmp_path / "t.zarr")
+    TrajectoryWriter.create(store, LX, LY, N).close()
+    seen = []
+    monkeypatch.setattr(checkpoint, "save_checkpoint", lambda d, arrays, meta: seen.append(
+        (meta["step"], open_trajectory(store).step[-1])))
+    mine, theirs = socket.socketpair()
+    server = threading.Thread(target=writer_process._serve, args=(Connection(theirs.detach()), os.getppid()))
+    server.start()
+    conn = Connection(mine.detach())
+    requests = [("open", store, False)]
+    for step in range(1, 13):
+        requests.append(("append", store, *frame(step)))
+        if step % 4 == 0:
+            requests.append(("checkpoint", str(tmp_path / "ck"), {}, {"step": frame(step)[1]}))
+    for r in requests:
+        conn.send(r)
+    replies = [conn.recv() for _ in requests]
+    conn.send(None)
+    server.join()
+    assert all(ok for ok, _ in replies), replies
+    assert seen == [(frame(k)[1], frame(k)[1]) for k in (4, 8, 12)]
 
 
 def test_a_failed_frame_write_is_raised_in_the_simulation_thread(tmp_path):
@@ -56,13 +76,13 @@ def test_a_failed_frame_write_is_raised_in_the_simulation_thread(tmp_path):
 
 
 def test_a_dead_writer_process_is_reported_in_one_line(tmp_path, monkeypatch):
-    monkeypatch.setattr(output, "_FRAME_WRITER", None)  # a writer of this test's own
+    monkeypatch.setattr(output, "_WRITER", None)  # a writer of this test's own
     scene = small_scene()
     sim = driver.start(scene, str(tmp_path / "run.zarr"))
     sim.flush_outputs()
-    writer = output._frame_writer()
+    writer = output._writer()
     writer.process._process.kill()
-    with pytest.raises(RuntimeError, match=r"frame writer process died \(exit code -9\) while storing to .*run.zarr"):
+    with pytest.raises(RuntimeError, match=r"writer process died \(exit code -9\) while storing to .*run.zarr"):
         driver.run_to_end(sim, scene)
     writer.close()
 
@@ -76,7 +96,7 @@ from warpcell import driver, output
 scene = small_scene()
 sim = driver.start(scene, {str(tmp_path / "run.zarr")!r})
 assert driver.run_to_end(sim, scene)
-print(output._frame_writer().process._process.pid, os.getpid())
+print(output._writer().process._process.pid, os.getpid())
 """
     run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300,
                          cwd=os.path.dirname(__file__))

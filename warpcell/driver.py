@@ -62,7 +62,9 @@ def start(scene: dict, store: str, *, device: str | None = None, overwrite: bool
                                      {"scene": scene},
                                      dtype=scene["numerics"]["precision"], overwrite=overwrite)
     TrajectoryOutput(writer, background=False)(sim)
-    Checkpointer(os.path.join(store, "checkpoints"), scene)(sim)
+    first = Checkpointer(os.path.join(store, "checkpoints"), scene)
+    first(sim)
+    first.flush()  # a run killed from here on resumes
     attach_outputs(sim, scene, writer, store, progress)
     return sim
 
@@ -112,8 +114,8 @@ def run_to_end(sim: Simulation, scene: dict) -> bool:
 
 
 def write_checkpoints(sim: Simulation) -> None:
-    """Checkpoint now, through every checkpointing callback of ``sim`` (one per store)."""
-    sim.flush_outputs()
+    """Checkpoint now, through every checkpointing callback of ``sim`` (one per store), and wait for it."""
     for _, callback in sim.callbacks:
         if getattr(callback, "checkpoints", False):
             callback(sim)
+    sim.flush_outputs()

@@ -100,8 +100,9 @@ def start_batch(scenes: list[dict], stores: list[str], *, device: str | None = N
     frames = EachReplica([TrajectoryOutput(w) for w in writers], views)
     checkpoints = EachReplica([Checkpointer(os.path.join(store, "checkpoints"), s) for s, store in zip(scenes, stores)], views)
     frames(batch)
-    frames.flush()  # frame 0 of every store before its checkpoint 0
-    checkpoints(batch)
+    checkpoints(batch)  # after frame 0 of every store: the writer stores requests in order
+    frames.flush()
+    checkpoints.flush()
     batch.add_callback(frames, steps_of(first, first["output"]["frame_every"], "output.frame_every"))
     batch.add_callback(checkpoints, steps_of(first, first["output"]["checkpoint_every"], "output.checkpoint_every"))
     return batch

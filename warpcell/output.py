@@ -9,19 +9,18 @@ import time
 from concurrent.futures import Future, ThreadPoolExecutor
 
 from warpcell import __version__
-from warpcell.checkpoint import save_checkpoint
-from warpcell.frame_writer import FrameWriterProcess
+from warpcell.writer_process import WriterProcess
 from warpcell.trajectory import TrajectoryWriter
 
 
-class _FrameWriter:
-    """The process's frame writer: a child process that stores the frames (``warpcell.frame_writer``),
+class _Writer:
+    """The process's writer: a child process that stores frames and checkpoints (``warpcell.writer_process``),
     fed in order by one thread of this process, which waits for each reply so that the simulation's
-    thread never does. One serves every ``TrajectoryOutput`` of the process (e.g. 100 replicas)."""
+    thread never does. One serves every output of the process (e.g. the stores of 100 replicas)."""
 
     def __init__(self):
-        self.thread = ThreadPoolExecutor(1, thread_name_prefix="warpcell-frames")
-        self.process = FrameWriterProcess()
+        self.thread = ThreadPoolExecutor(1, thread_name_prefix="warpcell-writer")
+        self.process = WriterProcess()
 
     def submit(self, op: str, path: str, *args) -> Future:
         return self.thread.submit(self.process.call, op, path, *args)
@@ -31,87 +30,106 @@ class _FrameWriter:
         self.process.close()
 
 
-_FRAME_WRITER: _FrameWriter | None = None
+_WRITER: _Writer | None = None
 
 
-def _frame_writer() -> _FrameWriter:
-    global _FRAME_WRITER
-    if _FRAME_WRITER is None:
-        _FRAME_WRITER = _FrameWriter()
-    return _FRAME_WRITER
+def _writer() -> _Writer:
+    global _WRITER
+    if _WRITER is None:
+        _WRITER = _Writer()
+    return _WRITER
 
 
-def _close_frame_writer() -> None:
-    if _FRAME_WRITER is not None:
-        _FRAME_WRITER.close()
+def _close_writer() -> None:
+    if _WRITER is not None:
+        _WRITER.close()
 
 
-def _forget_frame_writer() -> None:
-    global _FRAME_WRITER
-    _FRAME_WRITER = None  # a forked child has no copy of the parent's thread: it starts its own writer
+def _forget_writer() -> None:
+    global _WRITER
+    _WRITER = None  # a forked child has no copy of the parent's thread: it starts its own writer
 
 
-os.register_at_fork(after_in_child=_forget_frame_writer)
-atexit.register(_close_frame_writer)  # the child finishes what it was handed before this process exits
+os.register_at_fork(after_in_child=_forget_writer)
+atexit.register(_close_writer)  # the child finishes what it was handed before this process exits
+
+
+class _Requests:
+    """One callback's requests to the writer, at most ``MAX_PENDING`` unanswered; a failed request is
+    re-raised in the simulation's thread, at the next request or at ``wait``."""
+
+    MAX_PENDING = 2
+
+    def __init__(self):
+        self.writer = _writer()
+        self.pending: list[Future] = []
+
+    def submit(self, op: str, path: str, *args) -> None:
+        self.pending.append(self.writer.submit(op, path, *args))
+        while len(self.pending) > self.MAX_PENDING or (self.pending and self.pending[0].done()):
+            self.pending.pop(0).result()
+
+    def wait(self) -> None:
+        while self.pending:
+            self.pending.pop(0).result()
 
 
 class TrajectoryOutput:
     """Appends the tissue fields and per-cell series of the current (checked) state as one frame.
 
-    The frame is copied off the device at once; with ``background`` (the default) the process's frame
-    writer stores it while the simulation steps on, at most ``MAX_PENDING`` frames of this output
-    behind, in the order frames were handed over. The store then belongs to the writer's child process
-    (``writer`` is trimmed and not used again). ``flush`` waits for the frames: ``Simulation.run``
-    flushes before every checkpoint (so a checkpoint never names a step whose frames are not in the
-    store) and when it returns or raises.
+    The frame is copied off the device at once; with ``background`` (the default) the process's writer
+    stores it while the simulation steps on (the store then belongs to the writer's child process:
+    ``writer`` is trimmed and not used again). ``flush`` waits for the frames handed over.
     """
-
-    MAX_PENDING = 2
 
     def __init__(self, writer: TrajectoryWriter, background: bool = True):
         self.writer = writer
         self.last_step = writer.last_step
-        self._server = _frame_writer() if background else None
-        self._pending = []
-        if self._server is not None:
+        self._requests = _Requests() if background else None
+        if self._requests is not None:
             writer.trim()
-            self._pending.append(self._server.submit("open", writer.path, writer.fsync))
+            self._requests.submit("open", writer.path, writer.fsync)
 
     def __call__(self, sim) -> None:
         if self.last_step == sim.step_count:
             return  # this step's frame is already there (a resumed run starts on it)
         frame = (sim.time, sim.step_count, sim.tissue_fields(), sim.cell_series())
         self.last_step = sim.step_count
-        if self._server is None:
+        if self._requests is None:
             self.writer.append(*frame)
-            return
-        self._pending.append(self._server.submit("append", self.writer.path, *frame))
-        while len(self._pending) > self.MAX_PENDING or (self._pending and self._pending[0].done()):
-            self._pending.pop(0).result()  # re-raises a failed write here, in the simulation's thread
+        else:
+            self._requests.submit("append", self.writer.path, *frame)
 
     def flush(self) -> None:
         """Wait until every frame handed over is in the store (re-raising a failed write), and trim the
         store's arrays to its frames (``TrajectoryWriter.trim``)."""
-        if self._server is not None:
-            self._pending.append(self._server.submit("trim", self.writer.path))
-        while self._pending:
-            self._pending.pop(0).result()
-        if self._server is None:
+        if self._requests is None:
             self.writer.trim()
+        else:
+            self._requests.submit("trim", self.writer.path)
+            self._requests.wait()
 
 
 class Checkpointer:
-    """Writes a crash-safe checkpoint (``warpcell.checkpoint``) of the state and the scene."""
+    """Writes a crash-safe checkpoint (``warpcell.checkpoint``) of the state and the scene.
+
+    The state is copied off the device at once and stored by the process's writer, after every frame
+    handed over before it (one queue), so a checkpoint never names a step whose frames are not in the
+    store. ``flush`` waits for it."""
 
     checkpoints = True  # ``driver.write_checkpoints`` calls every callback that says so
 
     def __init__(self, directory: str, scene: dict):
         self.directory, self.scene = directory, scene
+        self._requests = _Requests()
 
     def __call__(self, sim) -> None:
         meta = {"step": sim.step_count, "time": sim.time, "scene": self.scene, "warpcell_version": __version__,
                 "dtype": sim.numerics.precision}
-        save_checkpoint(self.directory, sim.checkpoint_arrays(), meta)
+        self._requests.submit("checkpoint", self.directory, sim.checkpoint_arrays(), meta)
+
+    def flush(self) -> None:
+        self._requests.wait()
 
 
 class Progress:

@@ -58,7 +58,7 @@ class Simulation:
         self.callbacks: list[tuple[int, Callable[["Simulation"], Any]]] = []
         self.replica_sizes = [state.n_cells]  # cells per replica (see ``batch``)
         self.replica_models = [model]  # their coefficients (zeta, K, J may differ between replicas)
-        self._diag_cache: tuple[int, dict] | None = None
+        self._cache: dict[str, Any] = {}  # host copies of the current state's output (emptied by every step)
 
     # -- construction --------------------------------------------------------------------------
     @classmethod
@@ -189,7 +189,7 @@ class Simulation:
         passive.set_replica_models([m.passive() for m in self.replica_models], self.replica_sizes)
         self._advance(passive, steps, [m.passive() for m in self.replica_models])
         self.state.step, self.state.time = 0, 0.0
-        self._diag_cache = None
+        self._cache = {}
 
     # -- time stepping -------------------------------------------------------------------------
     def step(self, n: int = 1) -> None:
@@ -213,7 +213,7 @@ class Simulation:
             while len(checks) > (lookahead if n > 0 else 0):
                 rows, step, time = checks.pop(0)
                 diagnose_health(rows(), models, self.replica_sizes, self.numerics, step, time)
-        self._diag_cache = None
+        self._cache = {}
         return not stopped
 
     def add_callback(self, callback: Callable[["Simulation"], Any], every: int) -> None:
@@ -233,8 +233,6 @@ class Simulation:
                 running = self._advance(self.stepper, nxt - step, self.replica_models, stop)
                 for e, callback in self.callbacks:
                     if self.state.step % e == 0:
-                        if getattr(callback, "checkpoints", False):
-                            self.flush_outputs()  # the frames up to this step are stored before it is checkpointed
                         callback(self)
                 if not running:
                     return False
@@ -243,14 +241,17 @@ class Simulation:
             self.flush_outputs()  # also after a blow-up: the frames before it are kept
 
     def flush_outputs(self) -> None:
-        """Wait for every callback that writes in the background (``TrajectoryOutput``) to finish."""
+        """Wait for every callback that writes in the background (``TrajectoryOutput``, ``Checkpointer``)."""
         for _, callback in self.callbacks:
             if hasattr(callback, "flush"):
                 callback.flush()
 
     def checkpoint_arrays(self) -> dict[str, np.ndarray]:
-        """Everything that evolves: with the scene, enough to continue bit-for-bit (``from_patches``)."""
-        return {"phi": self.state.phi.numpy(), "origin": self.state.origin.numpy(), "theta": self.state.theta.numpy()}
+        """Everything that evolves: with the scene, enough to continue bit-for-bit (``from_patches``). Copies
+        (on the CPU device ``numpy()`` is a view the next step overwrites; a checkpoint is stored later)."""
+        if "checkpoint" not in self._cache:  # once per step: every replica of a batch slices the same copy
+            self._cache["checkpoint"] = {name: getattr(self.state, name).numpy().copy() for name in ("phi", "origin", "theta")}
+        return self._cache["checkpoint"]
 
     # -- what users read -----------------------------------------------------------------------
     @property
@@ -289,8 +290,8 @@ class Simulation:
         return dict(self._diagnostics()["cells"])
 
     def _diagnostics(self) -> dict:
-        if self._diag_cache and self._diag_cache[0] == self.state.step:
-            return self._diag_cache[1]
+        if "diagnostics" in self._cache:
+            return self._cache["diagnostics"]
         ws = self.stepper.diagnose(self.state)
         m = self.model
         sums = ws.centre_sums.numpy().astype(np.float64)
@@ -305,7 +306,7 @@ class Simulation:
         cells = dict(x=cx, y=cy, area=ws.area.numpy(), theta=self.state.theta.numpy(), vx=force[:, 0] / m.xi,
                      vy=force[:, 1] / m.xi, Fx=force[:, 0], Fy=force[:, 1], tau=ws.torque.numpy(), omega=ws.omega.numpy())
         out = {"fields": {k: np.array(v) for k, v in fields.items()}, "cells": {k: np.array(v) for k, v in cells.items()}}
-        self._diag_cache = (self.state.step, out)
+        self._cache["diagnostics"] = out
         return out
 
 
