@@ -8,12 +8,13 @@ import functools
 import warp as wp
 
 from . import free_energy, scatter, stencil
-from .stencil import cell_and_lane, lattice_index, next_node, patch_node
+from .stencil import cell_and_lane, lattice_index, next_node, patch_node, walk
 from .terms import Terms, module_options
 
 
 @functools.cache
-def build(scalar, terms: Terms, nine_point: bool, deterministic_records: int = 0):
+def build(scalar, terms: Terms, nine_point: bool, P: int, block: int, deterministic_records: int = 0):
+    nodes, dr, dc = walk(P, block)
     neighbourhood, _, gradient = stencil.build(scalar, nine_point)
     _, pressure = free_energy.build(scalar, terms)
     _, add2 = scatter.build(scalar, deterministic_records > 0)
@@ -26,7 +27,6 @@ def build(scalar, terms: Terms, nine_point: bool, deterministic_records: int = 0
         phi: wp.array(dtype=scalar),
         theta: wp.array(dtype=scalar),
         origin: wp.array2d(dtype=wp.int32),
-        P: int,
         Lx: int,
         Ly: int,
         sums: wp.array(dtype=vec4),  # (sum phi^2, sum phi^4, Qxx, Qxy) per site
@@ -34,7 +34,6 @@ def build(scalar, terms: Terms, nine_point: bool, deterministic_records: int = 0
         rep_coef: scalar,  # 2 kappa / lambda
         inv_lambda: scalar,
         inv_xi: scalar,
-        block: int,
         force: wp.array2d(dtype=scalar),
         torque: wp.array(dtype=scalar),
         velocity: wp.array(dtype=vec2),
@@ -49,14 +48,13 @@ def build(scalar, terms: Terms, nine_point: bool, deterministic_records: int = 0
         s2 = wp.sin(scalar(2.0) * theta[i])
         zeta = coefficients[i, 0]
         r0, c0 = patch_node(lane, P)
-        dr, dc = patch_node(block, P)
-        base = i * P * P
+        base = i * nodes
         fx = scalar(0.0)
         fy = scalar(0.0)
         tq = scalar(0.0)
         r = r0
         c = c0
-        for j in range(lane, P * P, block):
+        for j in range(lane, nodes, block):
             k = base + j
             site = lattice_index(x0, y0, row0, r, c, Lx, Ly)
             q = sums[site]
@@ -85,7 +83,7 @@ def build(scalar, terms: Terms, nine_point: bool, deterministic_records: int = 0
                 uy = total[1] * inv_xi
                 r = r0
                 c = c0
-                for j in range(lane, P * P, block):
+                for j in range(lane, nodes, block):
                     p = phi[base + j]
                     site = lattice_index(x0, y0, row0, r, c, Lx, Ly)
                     add2(velocity, site, vec2(p * ux, p * uy))

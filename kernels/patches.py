@@ -2,7 +2,9 @@
 
 Euler and Heun sum the centre of mass and shift the patch inside their last rate kernel
 (``kernels/rates.py``); RKL2 and the output path use ``centre_sums``, ``recentre`` and ``shift_patches``
-here. Both share the functions of ``build_centre``, so both move patches by the same arithmetic.
+here. Both share the functions of ``build_centre``, so both move patches by the same arithmetic. These
+kernels take P and the block at run time (one build serves every patch side): they run once per RKL2 step
+or output, not in every evaluation like the kernels built for one P (``stencil.walk``).
 """
 
 import functools

@@ -17,7 +17,7 @@ from enum import Enum
 import warp as wp
 
 from . import free_energy, patches, stencil, tissue
-from .stencil import cell_and_lane, lattice_index, next_node, patch_node
+from .stencil import cell_and_lane, lattice_index, next_node, patch_node, walk
 from .terms import Terms, module_options
 
 
@@ -40,8 +40,9 @@ class Update(Enum):
 
 
 @functools.cache
-def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool):
+def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P: int, block: int):
     """The fused rate-and-update kernel of one term set and update; ``clear`` zeroes the other lattice sums."""
+    nodes, dr, dc = walk(P, block)
     neighbourhood, laplacian, gradient = stencil.build(scalar, nine_point)
     dF_dphi, _ = free_energy.build(scalar, terms)
     centre_terms, recentre_cell, shifted = patches.build_centre(scalar)
@@ -55,7 +56,6 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool):
     def rate_update(
         phi: wp.array(dtype=scalar),
         origin: wp.array2d(dtype=wp.int32),
-        P: int,
         Lx: int,
         Ly: int,
         area: wp.array(dtype=scalar),
@@ -78,7 +78,6 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool):
         cos_y: wp.array(dtype=scalar),
         sin_y: wp.array(dtype=scalar),
         n_threads: int,
-        block: int,
         omega: wp.array(dtype=scalar),
         rate_phi: wp.array(dtype=scalar),
         rate_theta: wp.array(dtype=scalar),
@@ -105,13 +104,12 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool):
             ux = force[i, 0] * inv_xi
             uy = force[i, 1] * inv_xi
         r0, c0 = patch_node(lane, P)
-        dr, dc = patch_node(block, P)
-        base = i * P * P
+        base = i * nodes
         com = vec4()  # centre-of-mass sums
         w = scalar(0.0)  # omega_i
         r = r0
         c = c0
-        for j in range(lane, P * P, block):
+        for j in range(lane, nodes, block):
             k = base + j
             hood = neighbourhood(phi, k, r, c, P)
             site = lattice_index(x0, y0, row0, r, c, Lx, Ly)
@@ -149,7 +147,7 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool):
             cx, cy, ox, oy, dx, dy = recentre_cell(s[0], s[1], s[2], s[3], x0, y0, Lx, Ly, P // 2)
             r = r0
             c = c0
-            for j in range(lane, P * P, block):
+            for j in range(lane, nodes, block):
                 moved_phi[base + j] = shifted(out_phi, base, r, c, dx, dy, P)
                 r, c = next_node(r, c, dr, dc, P)
             if lane == 0:

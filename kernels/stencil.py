@@ -7,6 +7,10 @@ the node touches, so a kernel spends its instructions on the model, not on 3-d a
 A lane walks its nodes j = lane, lane + block, ... keeping (r, c) by additions (``next_node``), and a
 stencil's neighbours are read branch-free (a neighbour off the patch reads its own node, masked to 0),
 so the lanes of a warp never split between edge and interior code.
+
+The patch kernels' builds are specialised on P and the block width (``walk``): both reach these
+functions as compile-time constants, so the compiler folds the divisions, strides, stencil offsets and
+edge masks, and knows a lane's trip count.
 """
 
 import functools
@@ -54,6 +58,12 @@ def next_node(r: int, c: int, dr: int, dc: int, P: int):
         c = c - P
         r = r + 1
     return r, c
+
+
+def walk(P: int, block: int):
+    """The constants of a P x P patch walked by ``block`` lanes: its node count and the (row, column) of
+    a lane's stride, as ``patch_node(block, P)`` would compute them."""
+    return P * P, *divmod(block, P)
 
 
 @wp.func

@@ -4,6 +4,7 @@ Launch layout (same source on every device, see ``warpcell.stepper``): every pat
 block of ``block`` threads per cell (``dim = N * block``); the lanes stride over the patch nodes, and
 per-cell integrals (here A_i) are reduced with ``wp.tile_sum``, so an integral is one plain store
 instead of P^2 contended atomics. On the serial CPU device ``block = 1``: one thread walks a patch.
+The patch kernels are built for one P and block (compile-time constants, ``stencil.walk``).
 Patch buffers and lattice fields are flat (``kernels/stencil.py``). The lattice accumulators are
 ``sums`` = (sum phi^2, sum phi^4, Qxx, Qxy) per site, one 4-vector, and ``velocity`` = (vx, vy), so a
 node adds each with one vector reduction (``kernels/scatter.py``); sum phi is for output only.
@@ -14,7 +15,7 @@ import functools
 import warp as wp
 
 from . import free_energy, scatter
-from .stencil import cell_and_lane, lattice_index, next_node, patch_node
+from .stencil import cell_and_lane, lattice_index, next_node, patch_node, walk
 from .terms import Terms, module_options
 
 
@@ -36,8 +37,9 @@ def build_clear(scalar, terms: Terms):
 
 
 @functools.cache
-def build(scalar, terms: Terms, deterministic_records: int = 0):
+def build(scalar, terms: Terms, P: int, block: int, deterministic_records: int = 0):
     options = module_options(deterministic_records)
+    nodes, dr, dc = walk(P, block)
     clear_sums = build_clear(scalar, terms)
     _, pressure_at = free_energy.build(scalar, terms)
     add4, _ = scatter.build(scalar, deterministic_records > 0)
@@ -49,10 +51,8 @@ def build(scalar, terms: Terms, deterministic_records: int = 0):
         phi: wp.array(dtype=scalar),
         theta: wp.array(dtype=scalar),
         origin: wp.array2d(dtype=wp.int32),
-        P: int,
         Lx: int,
         Ly: int,
-        block: int,
         sums: wp.array(dtype=vec4),
         sum_phi: wp.array(dtype=scalar),
         area: wp.array(dtype=scalar),
@@ -66,10 +66,9 @@ def build(scalar, terms: Terms, deterministic_records: int = 0):
         c2 = wp.cos(scalar(2.0) * theta[i])
         s2 = wp.sin(scalar(2.0) * theta[i])
         r, c = patch_node(lane, P)
-        dr, dc = patch_node(block, P)
-        base = i * P * P
+        base = i * nodes
         a = scalar(0.0)
-        for j in range(lane, P * P, block):
+        for j in range(lane, nodes, block):
             p = phi[base + j]
             p2 = p * p
             site = lattice_index(x0, y0, row0, r, c, Lx, Ly)

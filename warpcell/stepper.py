@@ -19,6 +19,7 @@ from warpcell.state import State
 
 CUDA_CELL_BLOCK = 256  # threads per cell for the kernels that integrate over a patch
 GRAPH_STEPS = 10  # steps recorded in one CUDA graph: one graph launch per 10 steps, not per step
+DEFAULT_PATCH = Numerics().patch_size(ModelParameters())
 
 
 def cell_coefficients(model: ModelParameters) -> list[float]:
@@ -42,13 +43,15 @@ def rkl2_coefficients(s: int):
 
 
 class _Kernels:
-    """One specialised build of every stage of an evaluation for a term set, stencil and scalar type."""
+    """One specialised build of every stage of an evaluation for a term set, stencil, scalar type, patch side
+    P and block width (by default the CUDA layout of the default scene's patch)."""
 
-    def __init__(self, scalar, terms, nine_point: bool, records: int, clear: bool = True):
+    def __init__(self, scalar, terms, nine_point: bool, records: int, clear: bool = True, P: int = DEFAULT_PATCH,
+                 block: int = CUDA_CELL_BLOCK):
         self.terms, self.clears = terms, clear
-        self.clear_tissue, self.tissue_sums, self.tissue_stress = tissue.build(scalar, terms, records)
-        self.force_and_torque = forces.build(scalar, terms, nine_point, records)
-        self.rate_update = {u: rates.build(scalar, terms, nine_point, u, clear) for u in rates.Update}
+        self.clear_tissue, self.tissue_sums, self.tissue_stress = tissue.build(scalar, terms, P, block, records)
+        self.force_and_torque = forces.build(scalar, terms, nine_point, P, block, records)
+        self.rate_update = {u: rates.build(scalar, terms, nine_point, u, clear, P, block) for u in rates.Update}
 
     def all(self):
         return [v for v in vars(self).values() if isinstance(v, wp.Kernel)] + list(self.rate_update.values())
@@ -118,11 +121,15 @@ class Stepper:
         self.rows = replicas * Ly  # replicas of one lattice are stacked along y; cells carry their row offset
         self.scalar, self.device = scalar, device
         nine = numerics.stencil == "9pt"
+        # One block per cell (a single thread per cell on the serial CPU device, where threads are costly);
+        # deterministic mode sizes its buffers for this default. The patch kernels are built for this P and block.
+        self.block = 1 if device.is_cpu else CUDA_CELL_BLOCK
         # deterministic mode: each lane of a cell's block makes ceil(P^2 / block) atomic adds per lattice field
         records = -(-P * P // CUDA_CELL_BLOCK) + 1 if numerics.deterministic else 0
-        self.kernels = _Kernels(scalar, model.terms(), nine, records)
+        self.kernels = _Kernels(scalar, model.terms(), nine, records, P=P, block=self.block)
         # output evaluations leave the lattice sums in place for the caller to read
-        self.diagnostic_kernels = _Kernels(scalar, model.terms(diagnostics=True), nine, records, clear=False)
+        self.diagnostic_kernels = _Kernels(scalar, model.terms(diagnostics=True), nine, records, clear=False, P=P,
+                                           block=self.block)
         self.stage_update = rates.build_stage_update(scalar)
         self.centre_sums, self.recentre, self.shift_patches = patches.build(scalar)
         self.cos_x, self.sin_x = patches.trig_tables(Lx, scalar, device)
@@ -135,9 +142,6 @@ class Stepper:
         if numerics.integrator == "rkl2" and not hasattr(self.ws, "phi_third"):  # a third stage buffer
             self.ws.phi_third = wp.zeros_like(self.ws.phi_star)
             self.ws.theta_next, self.ws.theta_third = wp.zeros_like(self.ws.theta_star), wp.zeros_like(self.ws.theta_star)
-        # One block per cell (a single thread per cell on the serial CPU device, where threads are costly);
-        # deterministic mode sizes its buffers for this default.
-        self.block = 1 if device.is_cpu else CUDA_CELL_BLOCK
         self._views = {}  # id -> (array, its flat view), see flat()
         self._graphs = {}  # (steps, parity at start) -> (CUDA graph, parity after), for self._graph_state
         self._graph_state = None
@@ -167,7 +171,7 @@ class Stepper:
         def arg(a):
             return self.flat(a) if isinstance(a, wp.array) and a.ndim == 3 else a
 
-        wp.launch(kernel, self.N * self.block, [arg(a) for a in inputs] + [self.block], [arg(a) for a in outputs],
+        wp.launch(kernel, self.N * self.block, [arg(a) for a in inputs], [arg(a) for a in outputs],
                   device=self.device, block_dim=self.block)
 
     # -- one evaluation of the rates -------------------------------------------------------------
@@ -178,7 +182,7 @@ class Stepper:
         of a step (Euler, Heun's corrector) the new phi goes, moved onto its recentred patch, into y0's phi."""
         k = kernels or self.kernels
         t, ws, m, s = k.terms, self.ws, self.model, self.scalar
-        sums, shape = ws.tissue, [self.P, self.Lx, self.Ly]
+        sums, shape = ws.tissue, [self.Lx, self.Ly]
         self.launch_per_cell(k.tissue_sums, [phi, theta, origin, *shape], sums.flat("sums", "sum_phi") + [ws.area])
         if t.force or t.torque:
             # Per-cell integrals are stored, not accumulated: no zeroing needed.
@@ -197,7 +201,7 @@ class Stepper:
         out_phi, out_theta = out or (ws.phi_next, ws.theta_star)
         self.launch_per_cell(
             k.rate_update[update],
-            [phi, origin, self.P, self.Lx, self.Ly, ws.area, ws.force, ws.torque, *sums.flat("sums", "velocity"),
+            [phi, origin, self.Lx, self.Ly, ws.area, ws.force, ws.torque, *sums.flat("sums", "velocity"),
              self.coefficients, s(4 * m.mu / m.A0), s(1 / m.A0), s(2 * m.kappa / m.lambda_), s(1 / m.xi),
              y0_phi, y0_theta, k1_phi, k1_theta, s(h), *self.trig, self.N * self.block],
             [ws.omega, rate_phi, rate_theta, out_phi, out_theta, y0_phi, ws.centre, *other.arrays()],
@@ -218,10 +222,10 @@ class Stepper:
             self.evaluate(phi, theta, origin, U.EULER, h=dt, out=(ws.phi_next, theta))
         else:
             new_phi = self._rkl2_stages(phi, theta, origin)
-            self.launch_per_cell(self.centre_sums, [new_phi, origin, self.P, *self.trig], [ws.centre_sums])
+            self.launch_per_cell(self.centre_sums, [new_phi, origin, self.P, *self.trig, self.block], [ws.centre_sums])
             wp.launch(self.recentre, self.N, [ws.centre_sums, self.Lx, self.Ly, self.P // 2], [origin, ws.shift, ws.centre],
                       device=self.device)
-            self.launch_per_cell(self.shift_patches, [new_phi, ws.shift, self.P], [phi])
+            self.launch_per_cell(self.shift_patches, [new_phi, ws.shift, self.P, self.block], [phi])
         # Euler and Heun recentred the patches and moved phi there in their last kernel
 
     def _rkl2_stages(self, phi, theta, origin):
@@ -304,7 +308,7 @@ class Stepper:
             [self.flat(ws.pressure), self.flat(ws.sxx), self.flat(ws.sxy), self.flat(ws.syy)],
             device=self.device,
         )
-        self.launch_per_cell(self.centre_sums, [state.phi, state.origin, self.P, *self.trig], [ws.centre_sums])
+        self.launch_per_cell(self.centre_sums, [state.phi, state.origin, self.P, *self.trig, self.block], [ws.centre_sums])
         return ws
 
     def health(self, state: State) -> np.ndarray:
