@@ -16,10 +16,11 @@ from .stencil import cell_and_lane, next_node, patch_node, wrap, wrap_once
 from .terms import module_options
 
 
-def trig_tables(n: int, scalar, device):
-    """cos and sin of 2 pi k / n for k < n, computed in float64 and rounded once to the scalar type."""
+def trig_table(n: int, scalar, device):
+    """(cos, sin) of 2 pi k / n for k < n, computed in float64 and rounded once to the scalar type; paired, so
+    a node finds both at one address."""
     a = 2 * np.pi * np.arange(n) / n
-    return wp.array(np.cos(a), dtype=scalar, device=device), wp.array(np.sin(a), dtype=scalar, device=device)
+    return wp.array(np.stack([np.cos(a), np.sin(a)], axis=1), dtype=wp.types.vector(length=2, dtype=scalar), device=device)
 
 
 @functools.cache
@@ -27,23 +28,16 @@ def build_centre(scalar):
     """centre_terms: a node's contribution to the periodic-mean sums; recentre_cell: origin from the sums;
     shifted: a node of the moved patch."""
     vec4 = wp.types.vector(length=4, dtype=scalar)
+    vec2 = wp.types.vector(length=2, dtype=scalar)
     two_pi = wp.constant(scalar(6.283185307179586))
 
     @wp.func
-    def centre_terms(
-        p: scalar,
-        x: int,
-        y: int,
-        cos_x: wp.array(dtype=scalar),
-        sin_x: wp.array(dtype=scalar),
-        cos_y: wp.array(dtype=scalar),
-        sin_y: wp.array(dtype=scalar),
-    ) -> vec4:
+    def centre_terms(p: scalar, x: int, y: int, trig_x: wp.array(dtype=vec2), trig_y: wp.array(dtype=vec2)) -> vec4:
         """p cos/sin(2 pi x / Lx) and p cos/sin(2 pi y / Ly) at patch node (x, y) (x < 2 Lx, y < 2 Ly), from
-        tables of the lattice's angles (``trig_tables``), so a node costs four loads, not four sin/cos."""
-        xi = wrap_once(x, cos_x.shape[0])
-        yi = wrap_once(y, cos_y.shape[0])
-        return vec4(p * cos_x[xi], p * sin_x[xi], p * cos_y[yi], p * sin_y[yi])
+        tables of the lattice's angles (``trig_table``), so a node reads two entries, not four sin/cos."""
+        cx = trig_x[wrap_once(x, trig_x.shape[0])]
+        cy = trig_y[wrap_once(y, trig_y.shape[0])]
+        return vec4(p * cx[0], p * cx[1], p * cy[0], p * cy[1])
 
     @wp.func
     def recentre_cell(scx: scalar, ssx: scalar, scy: scalar, ssy: scalar, x0: int, y0: int, Lx: int, Ly: int, half: int):
@@ -81,16 +75,15 @@ def build_centre(scalar):
 def build(scalar):
     centre_terms, recentre_cell, shifted = build_centre(scalar)
     vec4 = wp.types.vector(length=4, dtype=scalar)
+    vec2 = wp.types.vector(length=2, dtype=scalar)
 
     @wp.kernel(module="unique", module_options=module_options())
     def centre_sums(
         phi: wp.array(dtype=scalar),
         origin: wp.array2d(dtype=wp.int32),
         P: int,
-        cos_x: wp.array(dtype=scalar),
-        sin_x: wp.array(dtype=scalar),
-        cos_y: wp.array(dtype=scalar),
-        sin_y: wp.array(dtype=scalar),
+        trig_x: wp.array(dtype=vec2),
+        trig_y: wp.array(dtype=vec2),
         block: int,
         sums: wp.array2d(dtype=scalar),
     ):
@@ -103,7 +96,7 @@ def build(scalar):
         base = i * P * P
         s = vec4()
         for j in range(lane, P * P, block):
-            s += centre_terms(phi[base + j], x0 + c, y0 + r, cos_x, sin_x, cos_y, sin_y)
+            s += centre_terms(phi[base + j], x0 + c, y0 + r, trig_x, trig_y)
             r, c = next_node(r, c, dr, dc, P)
         t = wp.tile_sum(wp.tile(s, preserve_type=True))[0]
         if lane == 0:

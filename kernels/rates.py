@@ -73,10 +73,8 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
         k1_phi: wp.array(dtype=scalar),
         k1_theta: wp.array(dtype=scalar),
         h: scalar,
-        cos_x: wp.array(dtype=scalar),  # cos/sin(2 pi x / Lx), cos/sin(2 pi y / Ly): the centre-of-mass tables
-        sin_x: wp.array(dtype=scalar),
-        cos_y: wp.array(dtype=scalar),
-        sin_y: wp.array(dtype=scalar),
+        trig_x: wp.array(dtype=vec2),  # (cos, sin)(2 pi x / Lx) and (2 pi y / Ly): the centre-of-mass tables
+        trig_y: wp.array(dtype=vec2),
         n_threads: int,
         omega: wp.array(dtype=scalar),
         rate_phi: wp.array(dtype=scalar),
@@ -131,7 +129,7 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
             if wp.static(update != Update.RATE):
                 out_phi[k] = new
             if wp.static(update.ends_step):
-                com += centre_terms(new, x0 + c, y0 + r, cos_x, sin_x, cos_y, sin_y)
+                com += centre_terms(new, x0 + c, y0 + r, trig_x, trig_y)
             r, c = next_node(r, c, dr, dc, P)
         if wp.static(clear):
             # the other set was last read by the previous evaluation: zero it for the next one, site by site

@@ -132,8 +132,7 @@ class Stepper:
                                            block=self.block)
         self.stage_update = rates.build_stage_update(scalar)
         self.centre_sums, self.recentre, self.shift_patches = patches.build(scalar)
-        self.cos_x, self.sin_x = patches.trig_tables(Lx, scalar, device)
-        self.cos_y, self.sin_y = patches.trig_tables(Ly, scalar, device)
+        self.trig = [patches.trig_table(Lx, scalar, device), patches.trig_table(Ly, scalar, device)]
         self.cell_health = checks.build(scalar)
         self.ws = workspace or Workspace(N, P, Lx, self.rows, scalar, device)  # shareable: steppers of one state never overlap
         # per-cell coefficients and zeta per replica: arrays, so that replicas of a batch may differ in them
@@ -153,10 +152,6 @@ class Stepper:
         per_cell = np.concatenate([np.tile(cell_coefficients(m), (n, 1)) for m, n in zip(models, sizes)])
         self.coefficients.assign(per_cell.astype(dtype))
         self.replica_zeta.assign(np.array([m.zeta for m in models], dtype=dtype))
-
-    @property
-    def trig(self):
-        return [self.cos_x, self.sin_x, self.cos_y, self.sin_y]
 
     def flat(self, a):
         """The 1-d view of a contiguous array that patch kernels index (cached: launches and graphs reuse it)."""
