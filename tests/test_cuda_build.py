@@ -7,14 +7,16 @@ import warp as wp
 
 from warpcell.kernels import checks, patches, rates
 from warpcell.kernels.terms import Terms
-from warpcell.stepper import _Kernels
+from warpcell.stepper import CUDA_CELL_BLOCK, _Kernels
+
+P = 45  # the paper preset's patch
 
 
 def _builds(scalar, records):
     for terms in (Terms(), Terms(diagnostics=True), Terms(active=False, alignment=False, vorticity=False)):
-        ks = _Kernels(scalar, terms, False, records, clear=not terms.diagnostics)
+        ks = _Kernels(scalar, terms, False, records, P, CUDA_CELL_BLOCK, clear=not terms.diagnostics)
         yield from ks.all()
-    yield from _Kernels(scalar, Terms(), True, records).all()  # the 9-point stencil
+    yield from _Kernels(scalar, Terms(), True, records, P, CUDA_CELL_BLOCK).all()  # the 9-point stencil
     yield from patches.build(scalar)
     yield rates.build_stage_update(scalar)
     yield checks.build(scalar)
@@ -35,8 +37,8 @@ def test_every_kernel_compiles_for_sm90(scalar, records, tmp_path):
 def test_float32_lattice_sums_use_one_vector_reduction_per_node(tmp_path):
     """kernels/scatter.py: on sm_90, float32 tissue sums and velocities are single red.v4 / red.v2
     instructions; float64 and deterministic mode keep per-component atomics."""
-    fast = _Kernels(wp.float32, Terms(), False, 0)
+    fast = _Kernels(wp.float32, Terms(), False, 0, P, CUDA_CELL_BLOCK)
     assert "red.global.add.v4.f32" in _ptx(fast.tissue_sums, tmp_path / "a")
     assert "red.global.add.v2.f32" in _ptx(fast.force_and_torque, tmp_path / "b")
-    for other in (_Kernels(wp.float64, Terms(), False, 0), _Kernels(wp.float32, Terms(), False, 8)):
+    for other in (_Kernels(wp.float64, Terms(), False, 0, P, CUDA_CELL_BLOCK), _Kernels(wp.float32, Terms(), False, 8, P, CUDA_CELL_BLOCK)):
         assert "red.global.add.v4" not in _ptx(other.tissue_sums, tmp_path / "c" / str(id(other)))

@@ -19,7 +19,6 @@ from warpcell.state import State
 
 CUDA_CELL_BLOCK = 256  # threads per cell for the kernels that integrate over a patch
 GRAPH_STEPS = 10  # steps recorded in one CUDA graph: one graph launch per 10 steps, not per step
-DEFAULT_PATCH = Numerics().patch_size(ModelParameters())
 
 
 def cell_coefficients(model: ModelParameters) -> list[float]:
@@ -44,10 +43,9 @@ def rkl2_coefficients(s: int):
 
 class _Kernels:
     """One specialised build of every stage of an evaluation for a term set, stencil, scalar type, patch side
-    P and block width (by default the CUDA layout of the default scene's patch)."""
+    P and block width (compile-time constants: the patch walk's trip counts, strides and bounds fold away)."""
 
-    def __init__(self, scalar, terms, nine_point: bool, records: int, clear: bool = True, P: int = DEFAULT_PATCH,
-                 block: int = CUDA_CELL_BLOCK):
+    def __init__(self, scalar, terms, nine_point: bool, records: int, P: int, block: int, clear: bool = True):
         self.terms, self.clears = terms, clear
         self.clear_tissue, self.tissue_sums, self.tissue_stress = tissue.build(scalar, terms, P, block, records)
         self.force_and_torque = forces.build(scalar, terms, nine_point, P, block, records)
@@ -126,10 +124,10 @@ class Stepper:
         self.block = 1 if device.is_cpu else CUDA_CELL_BLOCK
         # deterministic mode: each lane of a cell's block makes ceil(P^2 / block) atomic adds per lattice field
         records = -(-P * P // CUDA_CELL_BLOCK) + 1 if numerics.deterministic else 0
-        self.kernels = _Kernels(scalar, model.terms(), nine, records, P=P, block=self.block)
+        self.kernels = _Kernels(scalar, model.terms(), nine, records, P, self.block)
         # output evaluations leave the lattice sums in place for the caller to read
-        self.diagnostic_kernels = _Kernels(scalar, model.terms(diagnostics=True), nine, records, clear=False, P=P,
-                                           block=self.block)
+        self.diagnostic_kernels = _Kernels(scalar, model.terms(diagnostics=True), nine, records, P, self.block,
+                                           clear=False)
         self.stage_update = rates.build_stage_update(scalar)
         self.centre_sums, self.recentre, self.shift_patches = patches.build(scalar)
         self.trig = [patches.trig_table(Lx, scalar, device), patches.trig_table(Ly, scalar, device)]
@@ -318,7 +316,7 @@ class Stepper:
         On the GPU the rows come back through pinned memory behind an event, so the caller may queue the
         next steps before it waits: the GPU never idles while the host reads a check. Two slots: a
         request's rows must be read before the request after next."""
-        self.launch_per_cell(self.cell_health, [state.phi, state.theta, self.P], [self.ws.health])
+        self.launch_per_cell(self.cell_health, [state.phi, state.theta, self.P, self.block], [self.ws.health])
         if not self.device.is_cuda:
             rows = self.ws.health.numpy().copy()
             return lambda: rows
