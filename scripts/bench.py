@@ -16,9 +16,11 @@ import warp as wp
 wp.config.log_level = 30  # warnings only: no init banner or module-load lines
 
 import warpcell  # noqa: E402
+import warpcell.stepper  # noqa: E402
 from warpcell.device import resolve_device  # noqa: E402
 from warpcell.scene import load_preset  # noqa: E402
 
+DEFAULT_BLOCK = warpcell.stepper.CUDA_CELL_BLOCK
 RANDOM_MAX = 60000  # larger scenes start from the triangular lattice
 # the paper preset's model, dt and patch, read from warpcell/scenes/paper.toml (in the rows of session 2
 # its mu was 3 and its patch the automatic 41; mu does not change the cost, the patch does: P^2)
@@ -72,9 +74,8 @@ def bench(n_cells: int, device: str, steps: int, precision: str, integrator: str
     if patch is not None:
         params["patch"] = patch
     init = "random" if n_cells <= RANDOM_MAX else "triangular"  # random placement is O(N^2)
+    warpcell.stepper.CUDA_CELL_BLOCK = block or DEFAULT_BLOCK  # the kernels are compiled for the block width
     sim = warpcell.Simulation.seeded(n_cells, L, L, params, init=init, seed=1, device=device)
-    if block is not None:
-        sim.stepper.block = block
     sim.relax(1.0)  # compiles the passive kernels and smooths the sharp discs
     sim.step(sim.numerics.check_every)  # compiles the active kernels, records the CUDA graph
     wp.synchronize_device(sim.device)

@@ -18,6 +18,7 @@ import warp as wp
 wp.config.log_level = 30
 
 import warpcell  # noqa: E402
+import warpcell.stepper  # noqa: E402
 from bench import PAPER, kernel_profile  # noqa: E402
 
 
@@ -27,9 +28,9 @@ def main(argv=None):
     ap.add_argument("--block", type=int, default=None)
     args = ap.parse_args(argv)
     L = int(round(400 * math.sqrt(args.cells / 896)))
-    sim = warpcell.Simulation.seeded(args.cells, L, L, PAPER, seed=1, device="cuda")
     if args.block:
-        sim.stepper.block = args.block
+        warpcell.stepper.CUDA_CELL_BLOCK = args.block  # the kernels are compiled for the block width
+    sim = warpcell.Simulation.seeded(args.cells, L, L, PAPER, seed=1, device="cuda")
     sim.relax(1.0)
     sim.step(sim.numerics.check_every)
     kernel_profile(sim, steps=2)  # warm: every kernel of a step loaded

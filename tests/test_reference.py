@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 import warpcell
+from warpcell import stepper
 from conftest import ACTIVE
 from reference import Reference
 
@@ -61,7 +62,7 @@ def test_zero_coefficients_compile_out_and_agree(active_start, device):
         assert _rel(sim.theta + 1, ref.theta + 1) < 1e-10, off
 
 
-def test_block_sizes_agree(active_start, device):
+def test_block_sizes_agree(active_start, device, monkeypatch):
     """One thread per cell (the CPU layout) or blocks of lanes striding over the patch (CUDA): the same equations.
     Only on CUDA: Warp's CPU device runs each thread as its own block, so lanes there cannot share a tile."""
     if not device.startswith("cuda"):
@@ -69,8 +70,9 @@ def test_block_sizes_agree(active_start, device):
     phi, theta = active_start
     out = []
     for block in (1, 256):
+        monkeypatch.setattr(stepper, "CUDA_CELL_BLOCK", block)  # the kernels are compiled for the block width
         sim = warpcell.Simulation.from_fields(phi, theta, ACTIVE, device=device, dtype="float64")
-        sim.stepper.block = block
+        assert sim.stepper.block == block
         sim.step(10)
         out.append((sim.cell_fields(), sim.theta))
     assert _rel(out[0][0], out[1][0]) < 1e-12 and _rel(out[0][1], out[1][1]) < 1e-12

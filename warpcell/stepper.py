@@ -119,11 +119,11 @@ class Stepper:
         self.rows = replicas * Ly  # replicas of one lattice are stacked along y; cells carry their row offset
         self.scalar, self.device = scalar, device
         nine = numerics.stencil == "9pt"
-        # One block per cell (a single thread per cell on the serial CPU device, where threads are costly);
-        # deterministic mode sizes its buffers for this default. The patch kernels are built for this P and block.
-        self.block = 1 if device.is_cpu else CUDA_CELL_BLOCK
+        # One block per cell (a single thread per cell on the serial CPU device, where threads are costly). The
+        # patch kernels are built for this P and block: set CUDA_CELL_BLOCK before building a stepper to change it.
+        self._block = 1 if device.is_cpu else CUDA_CELL_BLOCK
         # deterministic mode: each lane of a cell's block makes ceil(P^2 / block) atomic adds per lattice field
-        records = -(-P * P // CUDA_CELL_BLOCK) + 1 if numerics.deterministic else 0
+        records = -(-P * P // self.block) + 1 if numerics.deterministic else 0
         self.kernels = _Kernels(scalar, model.terms(), nine, records, P, self.block)
         # output evaluations leave the lattice sums in place for the caller to read
         self.diagnostic_kernels = _Kernels(scalar, model.terms(diagnostics=True), nine, records, P, self.block,
@@ -145,6 +145,11 @@ class Stepper:
         if device.is_cuda:
             self._health_slots = [wp.empty((N, 5), dtype=scalar, device="cpu", pinned=True) for _ in range(2)]
             self._health_next = 0
+
+    @property
+    def block(self) -> int:
+        """Threads per cell; fixed, since the patch kernels are compiled for it."""
+        return self._block
 
     def set_replica_models(self, models: list[ModelParameters], sizes: list[int]) -> None:
         """Each replica's own zeta, K, J, gamma (``cell_coefficients``) for its ``sizes[b]`` cells, and its
