@@ -108,3 +108,21 @@ print(output._writer().process._process.pid, os.getpid())
     scene = small_scene()
     frames = driver.steps_of(scene, scene["run"]["t_run"], "") // driver.steps_of(scene, scene["output"]["frame_every"], "")
     assert len(open_trajectory(str(tmp_path / "run.zarr"), verify=True)) == frames + 1
+
+
+def test_requests_run_ahead_of_the_writer_by_at_most_its_byte_budget(tmp_path, monkeypatch):
+    monkeypatch.setattr(output, "_WRITER", None)  # a writer of this test's own
+    monkeypatch.setattr(output._Writer, "BUDGET", 1)  # every frame is over it: one request in flight at most
+    submit, ahead = output._Writer.submit, []
+
+    def counting_submit(self, *args):
+        future = submit(self, *args)
+        ahead.append(sum(not f.done() for f, _ in self._queued))
+        return future
+
+    monkeypatch.setattr(output._Writer, "submit", counting_submit)
+    scene = small_scene()
+    sim = driver.start(scene, str(tmp_path / "run.zarr"))
+    assert driver.run_to_end(sim, scene)
+    output._writer().close()
+    assert len(ahead) > 5 and max(ahead) == 1

@@ -6,7 +6,9 @@ import atexit
 import os
 import sys
 import time
-from concurrent.futures import Future, ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor, wait
+
+import numpy as np
 
 from warpcell import __version__
 from warpcell.writer_process import WriterProcess
@@ -16,18 +18,40 @@ from warpcell.trajectory import TrajectoryWriter
 class _Writer:
     """The process's writer: a child process that stores frames and checkpoints (``warpcell.writer_process``),
     fed in order by one thread of this process, which waits for each reply so that the simulation's
-    thread never does. One serves every output of the process (e.g. the stores of 100 replicas)."""
+    thread never does. One serves every output of the process (e.g. the stores of 100 replicas).
+
+    Requests may run ahead of the child by up to ``BUDGET`` bytes of data in all (at least one request):
+    a slow store (a checkpoint's fsyncs) then delays the writer, not the stepping, as long as the child
+    keeps up on average; beyond it the simulation's thread waits for the oldest request."""
+
+    BUDGET = 256 * 2**20
 
     def __init__(self):
         self.thread = ThreadPoolExecutor(1, thread_name_prefix="warpcell-writer")
         self.process = WriterProcess()
+        self._queued: list[tuple[Future, int]] = []  # unanswered requests and their bytes, oldest first
 
     def submit(self, op: str, path: str, *args) -> Future:
-        return self.thread.submit(self.process.call, op, path, *args)
+        future = self.thread.submit(self.process.call, op, path, *args)
+        self._queued = [(f, n) for f, n in self._queued if not f.done()] + [(future, _nbytes(args))]
+        while len(self._queued) > 1 and sum(n for _, n in self._queued) > self.BUDGET:
+            wait([self._queued.pop(0)[0]])  # its result (or error) goes to the callback that made it
+        return future
 
     def close(self) -> None:
         self.thread.shutdown(wait=True)
         self.process.close()
+
+
+def _nbytes(x) -> int:
+    """The array bytes in a request's arguments (arrays, and dicts, lists and tuples of them)."""
+    if isinstance(x, np.ndarray):
+        return x.nbytes
+    if isinstance(x, dict):
+        return sum(_nbytes(v) for v in x.values())
+    if isinstance(x, (list, tuple)):
+        return sum(_nbytes(v) for v in x)
+    return 0
 
 
 _WRITER: _Writer | None = None
@@ -55,10 +79,8 @@ atexit.register(_close_writer)  # the child finishes what it was handed before t
 
 
 class _Requests:
-    """One callback's requests to the writer, at most ``MAX_PENDING`` unanswered; a failed request is
-    re-raised in the simulation's thread, at the next request or at ``wait``."""
-
-    MAX_PENDING = 2
+    """One callback's requests to the writer; a failed request is re-raised in the simulation's thread, at
+    the callback's next request or at ``wait``."""
 
     def __init__(self):
         self.writer = _writer()
@@ -66,7 +88,7 @@ class _Requests:
 
     def submit(self, op: str, path: str, *args) -> None:
         self.pending.append(self.writer.submit(op, path, *args))
-        while len(self.pending) > self.MAX_PENDING or (self.pending and self.pending[0].done()):
+        while self.pending and self.pending[0].done():
             self.pending.pop(0).result()
 
     def wait(self) -> None:
