@@ -34,31 +34,42 @@ class Update(Enum):
         return self in (Update.RATE, Update.PREDICT)
 
     @property
+    def fills(self) -> bool:
+        """Writes a new state, so it can scatter that state's tissue sums for the next evaluation."""
+        return self is not Update.RATE
+
+    @property
     def ends_step(self) -> bool:
         """The output is the new state of a full step: recentre its patches."""
         return self in (Update.EULER, Update.CORRECT)
 
 
 @functools.cache
-def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P: int, block: int):
-    """The fused rate-and-update kernel of one term set and update; ``clear`` zeroes the other lattice sums."""
+def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P: int, block: int, records: int = 0):
+    """The fused rate-and-update kernel of one term set and update. ``clear``: the kernel keeps the lattice
+    sums' buffers (zeroes the third set; an update that writes a state also scatters that state's sums,
+    ``Update.fills``); without it, it touches no lattice sums (output evaluations, RATE only).
+    ``records > 0``: deterministic mode (``terms.module_options``), for the scattered sums."""
+    fills = clear and update.fills
+    assert clear or not update.fills, "a state-writing update keeps the lattice buffers"
     nodes, dr, dc = walk(P, block)
     neighbourhood, laplacian, gradient = stencil.build(scalar, nine_point)
     dF_dphi, _ = free_energy.build(scalar, terms)
     centre_terms, recentre_cell, shifted = patches.build_centre(scalar)
     clear_sums = tissue.build_clear(scalar, terms)
+    add_node = tissue.build_add_node(scalar, terms, records > 0)
     moves = terms.force
     spins = terms.vorticity_torque
     vec4 = wp.types.vector(length=4, dtype=scalar)
     vec2 = wp.types.vector(length=2, dtype=scalar)
 
-    @wp.kernel(module="unique", module_options=module_options())
+    @wp.kernel(module="unique", module_options=module_options(records))
     def rate_update(
         phi: wp.array(dtype=scalar),
         origin: wp.array2d(dtype=wp.int32),
         Lx: int,
         Ly: int,
-        area: wp.array(dtype=scalar),
+        area: wp.array(dtype=scalar),  # A_i of this state; where the kernel fills, then of the new state
         force: wp.array2d(dtype=scalar),
         torque: wp.array(dtype=scalar),
         sums: wp.array(dtype=vec4),  # this evaluation's tissue sums (sum phi^2 for the repulsion)
@@ -83,12 +94,16 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
         out_theta: wp.array(dtype=scalar),
         moved_phi: wp.array(dtype=scalar),  # at the end of a step: out_phi moved onto the new patch
         centre: wp.array2d(dtype=scalar),
-        next_sums: wp.array(dtype=vec4),  # the other set of lattice sums, zeroed here
-        next_sum_phi: wp.array(dtype=scalar),
-        next_velocity: wp.array(dtype=vec2),
+        new_sums: wp.array(dtype=vec4),  # the next set of lattice sums (zero): the new state's sums go here
+        new_sum_phi: wp.array(dtype=scalar),
+        old_sums: wp.array(dtype=vec4),  # the third set, last read by the previous evaluation: zeroed here
+        old_sum_phi: wp.array(dtype=scalar),
+        old_velocity: wp.array(dtype=vec2),
     ):
         i, lane = cell_and_lane(wp.tid(), block)
-        x0 = origin[i, 0]  # read before the reduction below, after which lane 0 may move the origin
+        # every lane reads what the block overwrites before the first barrier (the tile reductions below),
+        # after which lane 0 may move the origin and write the new area and angle
+        x0 = origin[i, 0]
         y0 = origin[i, 1]
         row0 = origin[i, 2]
         ch_bulk = coefficients[i, 3]
@@ -96,6 +111,10 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
         area_term = scalar(0.0)
         if wp.static(terms.area):
             area_term = area_coef * (scalar(1.0) - area[i] * inv_A0)
+        theta0 = y0_theta[i]
+        k1t = scalar(0.0)
+        if wp.static(update == Update.CORRECT):
+            k1t = k1_theta[i]
         ux = scalar(0.0)
         uy = scalar(0.0)
         if wp.static(moves):
@@ -132,41 +151,65 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
                 com += centre_terms(new, x0 + c, y0 + r, trig_x, trig_y)
             r, c = next_node(r, c, dr, dc, P)
         if wp.static(clear):
-            # the other set was last read by the previous evaluation: zero it for the next one, site by site
-            # over the whole lattice (a patch-node clear would write each site ~P^2 N / L^2 times)
-            for site in range(wp.tid(), next_sums.shape[0], n_threads):
-                clear_sums(site, next_sums, next_sum_phi, next_velocity)
+            # the third set was last read by the previous evaluation: zero it for the next one to fill, site
+            # by site over the whole lattice (a patch-node clear would write each site ~P^2 N / L^2 times)
+            for site in range(wp.tid(), old_sums.shape[0], n_threads):
+                clear_sums(site, old_sums, old_sum_phi, old_velocity)
         if wp.static(spins):
             w = wp.tile_sum(wp.tile(w))[0]  # every lane holds the block's sum
+        # d theta_i / dt and the new angle, in every lane (the new state's Q needs it)
+        dt_theta = scalar(0.0)
+        if wp.static(terms.alignment):
+            dt_theta = coefficients[i, 1] * torque[i]
+        if wp.static(spins and terms.vorticity and terms.force):
+            dt_theta = dt_theta + coefficients[i, 2] * w
+        theta_new = scalar(0.0)
+        if wp.static(update == Update.PREDICT or update == Update.EULER):
+            theta_new = theta0 + h * dt_theta
+        if wp.static(update == Update.CORRECT):
+            theta_new = theta0 + h * (k1t + dt_theta)
+        ox = x0
+        oy = y0
+        dx = int(0)
+        dy = int(0)
         if wp.static(update.ends_step):
             # the reduction is a block barrier: every lane's out_phi is written and every read of the
             # origin and of moved_phi (y0 or the stage input) is done, so the block may move its patch
             s = wp.tile_sum(wp.tile(com, preserve_type=True))[0]
             cx, cy, ox, oy, dx, dy = recentre_cell(s[0], s[1], s[2], s[3], x0, y0, Lx, Ly, P // 2)
-            r = r0
-            c = c0
-            for j in range(lane, nodes, block):
-                moved_phi[base + j] = shifted(out_phi, base, r, c, dx, dy, P)
-                r, c = next_node(r, c, dr, dc, P)
             if lane == 0:
                 origin[i, 0] = ox
                 origin[i, 1] = oy
                 centre[i, 0] = cx
                 centre[i, 1] = cy
+        if wp.static(fills):
+            # the new state's tissue sums and area, for the next evaluation: a second pass over the new patch
+            # (at the end of a step moved to its new origin, as it is written to moved_phi)
+            c2 = wp.cos(scalar(2.0) * theta_new)
+            s2 = wp.sin(scalar(2.0) * theta_new)
+            a = scalar(0.0)
+            r = r0
+            c = c0
+            for j in range(lane, nodes, block):
+                p = scalar(0.0)
+                if wp.static(update.ends_step):
+                    p = shifted(out_phi, base, r, c, dx, dy, P)
+                    moved_phi[base + j] = p
+                else:
+                    p = out_phi[base + j]  # this lane's own node, written above
+                add_node(new_sums, new_sum_phi, lattice_index(ox, oy, row0, r, c, Lx, Ly), p, c2, s2)
+                a += p * p
+                r, c = next_node(r, c, dr, dc, P)
+            a = wp.tile_sum(wp.tile(a))[0]
+            if lane == 0:
+                area[i] = a
         if lane == 0:
-            dt_theta = scalar(0.0)
-            if wp.static(terms.alignment):
-                dt_theta = coefficients[i, 1] * torque[i]
             if wp.static(spins):
                 omega[i] = w
-                if wp.static(terms.vorticity and terms.force):
-                    dt_theta = dt_theta + coefficients[i, 2] * w
             if wp.static(update.stores_rate):
                 rate_theta[i] = dt_theta
-            if wp.static(update == Update.PREDICT or update == Update.EULER):
-                out_theta[i] = y0_theta[i] + h * dt_theta
-            if wp.static(update == Update.CORRECT):
-                out_theta[i] = y0_theta[i] + h * (k1_theta[i] + dt_theta)
+            if wp.static(update != Update.RATE):
+                out_theta[i] = theta_new
 
     return rate_update
 

@@ -8,6 +8,11 @@ The patch kernels are built for one P and block (compile-time constants, ``stenc
 Patch buffers and lattice fields are flat (``kernels/stencil.py``). The lattice accumulators are
 ``sums`` = (sum phi^2, sum phi^4, Qxx, Qxy) per site, one 4-vector, and ``velocity`` = (vx, vy), so a
 node adds each with one vector reduction (``kernels/scatter.py``); sum phi is for output only.
+
+Inside a time step the tissue sums of a new state are scattered by the rate kernel that writes it
+(``kernels/rates.py``, with the same ``build_add_node``); ``tissue_sums`` here fills them where no rate
+kernel did: for a state set from outside, after an output evaluation, and between RKL2 stages (the
+invariant is in ``warpcell.stepper.Workspace``).
 """
 
 import functools
@@ -37,12 +42,30 @@ def build_clear(scalar, terms: Terms):
 
 
 @functools.cache
+def build_add_node(scalar, terms: Terms, deterministic: bool):
+    """add_node(sums, sum_phi, site, p, c2, s2): add a node with phi_i = p and (cos, sin) 2 theta_i = (c2, s2)
+    into the tissue sums at a site. One function for every kernel that scatters them: the same arithmetic."""
+    add4, _ = scatter.build(scalar, deterministic)
+    vec4 = wp.types.vector(length=4, dtype=scalar)
+
+    @wp.func
+    def add_node(sums: wp.array(dtype=vec4), sum_phi: wp.array(dtype=scalar), site: int, p: scalar, c2: scalar,
+                 s2: scalar):
+        p2 = p * p
+        add4(sums, site, vec4(p2, p2 * p2, p * c2, p * s2))
+        if wp.static(terms.diagnostics):
+            wp.atomic_add(sum_phi, site, p)
+
+    return add_node
+
+
+@functools.cache
 def build(scalar, terms: Terms, P: int, block: int, deterministic_records: int = 0):
     options = module_options(deterministic_records)
     nodes, dr, dc = walk(P, block)
     clear_sums = build_clear(scalar, terms)
     _, pressure_at = free_energy.build(scalar, terms)
-    add4, _ = scatter.build(scalar, deterministic_records > 0)
+    add_node = build_add_node(scalar, terms, deterministic_records > 0)
     vec4 = wp.types.vector(length=4, dtype=scalar)
     vec2 = wp.types.vector(length=2, dtype=scalar)
 
@@ -70,12 +93,8 @@ def build(scalar, terms: Terms, P: int, block: int, deterministic_records: int =
         a = scalar(0.0)
         for j in range(lane, nodes, block):
             p = phi[base + j]
-            p2 = p * p
-            site = lattice_index(x0, y0, row0, r, c, Lx, Ly)
-            add4(sums, site, vec4(p2, p2 * p2, p * c2, p * s2))
-            if wp.static(terms.diagnostics):
-                wp.atomic_add(sum_phi, site, p)
-            a += p2
+            add_node(sums, sum_phi, lattice_index(x0, y0, row0, r, c, Lx, Ly), p, c2, s2)
+            a += p * p
             r, c = next_node(r, c, dr, dc, P)
         total = wp.tile_sum(wp.tile(a))
         if lane == 0:

@@ -1,10 +1,15 @@
 """The stepper: one evaluation of the rates (MODEL.md §4) and the explicit time steps built on it (§5).
 
-An evaluation is three launches, one per global dependency: the tissue sums; forces, torques and
-the tissue velocity (the pressure comes from the tissue sums); the fused rate-and-update (dF/dphi,
-omega, the integrator's update, the clearing of the other set of lattice sums and, at the end of a
-step, the recentred patch). A Heun step is two evaluations, six launches. All buffers are allocated once, so a step is a fixed
-sequence of launches; on CUDA ``GRAPH_STEPS`` steps are recorded once as a CUDA graph and replayed.
+An evaluation needs three things in turn, one per global dependency: the tissue sums of its state;
+forces, torques and the tissue velocity (``force_and_torque``; the pressure comes from the tissue sums);
+the fused rate-and-update (``rate_update``: dF/dphi, omega, the integrator's update, the clearing of a
+set of lattice sums, at the end of a step the recentred patch, and the tissue sums and areas of the
+state it writes). So the tissue sums of every state a Heun or Euler step makes come from the kernel
+that makes it, and an evaluation is two launches: a Heun step four, an Euler step two. A standalone
+``tissue_sums`` launch fills them only where no rate kernel did (``Workspace`` states when): before the
+first step, after an output evaluation or a change of state or stepper, and for RKL2's stage states.
+All buffers are allocated once, so a step is a fixed sequence of launches; on CUDA ``GRAPH_STEPS``
+steps are recorded once as a CUDA graph and replayed.
 """
 
 from __future__ import annotations
@@ -49,7 +54,9 @@ class _Kernels:
         self.terms, self.clears = terms, clear
         self.clear_tissue, self.tissue_sums, self.tissue_stress = tissue.build(scalar, terms, P, block, records)
         self.force_and_torque = forces.build(scalar, terms, nine_point, P, block, records)
-        self.rate_update = {u: rates.build(scalar, terms, nine_point, u, clear, P, block) for u in rates.Update}
+        # a build that leaves the lattice sums alone (output) only evaluates rates: no state update
+        updates = rates.Update if clear else [rates.Update.RATE]
+        self.rate_update = {u: rates.build(scalar, terms, nine_point, u, clear, P, block, records) for u in updates}
 
     def all(self):
         return [v for v in vars(self).values() if isinstance(v, wp.Kernel)] + list(self.rate_update.values())
@@ -88,12 +95,17 @@ class Workspace:
         def cells(*shape):
             return wp.zeros((N, *shape), dtype=scalar, device=device)
 
-        # Two sets of lattice sums: an evaluation fills ``sums[parity]`` and, in its last kernel, zeroes the
-        # other set and flips the parity (its own set is still being read there). Invariant: the set of the
-        # next evaluation, ``tissue``, is zero, except after an output evaluation (``dirty``).
-        self.sums = (TissueSums(lattice, scalar), TissueSums(lattice, scalar))
+        # Three sets of lattice sums. Evaluation k reads set p = parity; its rate kernel scatters the sums of
+        # the state it writes into set p + 1 (mod 3), zeroes set p + 2 (last read by evaluation k - 1) and
+        # advances the parity. Invariant, whenever ``ready`` is (stepper, state), at every step and CUDA
+        # graph boundary: set p holds the tissue sums (``sums``) of ``state`` and ``area`` its A_i, its
+        # ``velocity`` and ``sum_phi`` are zero, and set p + 1 is zero (set p + 2 holds stale values only in
+        # the fields that stepper's kernels zero). Only ``Stepper.step`` sets ``ready`` (by
+        # ``Stepper.prime``: clear all sets, a standalone tissue_sums); anything else that writes the
+        # state, the sums or the coefficients sets it to None (``Stepper.invalidate``).
+        self.sums = (TissueSums(lattice, scalar), TissueSums(lattice, scalar), TissueSums(lattice, scalar))
         self.parity = 0
-        self.dirty = False  # ``tissue`` holds an output evaluation's values: clear before the next step
+        self.ready = None
         self.pressure, self.sxx, self.sxy, self.syy = lattice(), lattice(), lattice(), lattice()  # output only
         self.area, self.force, self.torque, self.omega = cells(), cells(2), cells(), cells()
         self.k1_phi, self.k2_phi, self.phi_star, self.phi_next = patches_(), patches_(), patches_(), patches_()
@@ -105,8 +117,12 @@ class Workspace:
 
     @property
     def tissue(self) -> TissueSums:
-        """The lattice sums the next evaluation fills (after ``Stepper.diagnose``: the ones it filled)."""
+        """The lattice sums the next evaluation reads (after ``Stepper.diagnose``: the ones it filled)."""
         return self.sums[self.parity]
+
+    def following(self, n: int) -> TissueSums:
+        """The set n evaluations after the current one's (n = 1: filled by its rate kernel; 2: zeroed)."""
+        return self.sums[(self.parity + n) % 3]
 
 
 class Stepper:
@@ -149,10 +165,33 @@ class Stepper:
     def set_replica_models(self, models: list[ModelParameters], sizes: list[int]) -> None:
         """Each replica's own zeta, K, J, gamma (``cell_coefficients``) for its ``sizes[b]`` cells, and its
         zeta for the stress: a batch of replicas that differ in them (the same ones zero: the same kernels)."""
+        self.invalidate()
         dtype = self.coefficients.numpy().dtype
         per_cell = np.concatenate([np.tile(cell_coefficients(m), (n, 1)) for m, n in zip(models, sizes)])
         self.coefficients.assign(per_cell.astype(dtype))
         self.replica_zeta.assign(np.array([m.zeta for m in models], dtype=dtype))
+
+    def invalidate(self) -> None:
+        """Forget the lattice sums of the current state (``Workspace``): call after writing state.phi, theta
+        or origin in place; the next step recomputes them. (A new State or Stepper is noticed by itself.)"""
+        self.ws.ready = None
+
+    def prime(self, state: State) -> None:
+        """Establish the ``Workspace`` invariant for ``state`` unless it holds: zero every set of lattice
+        sums, then fill the current one and the areas with a standalone ``tissue_sums``."""
+        ws = self.ws
+        if ws.ready is not None and ws.ready[0] is self and ws.ready[1] is state:
+            return
+        for sums in ws.sums:
+            wp.launch(self.diagnostic_kernels.clear_tissue, self.rows * self.Lx, [], sums.arrays(), device=self.device)
+        self.launch_tissue_sums(self.kernels, state.phi, state.theta, state.origin)
+        ws.ready = (self, state)
+
+    def launch_tissue_sums(self, k, phi, theta, origin):
+        """Scatter the tissue sums of (phi, theta) into the current set (zero) and store the areas."""
+        ws = self.ws
+        self.launch_per_cell(k.tissue_sums, [phi, theta, origin, self.Lx, self.Ly],
+                             ws.tissue.flat("sums", "sum_phi") + [ws.area])
 
     def flat(self, a):
         """The 1-d view of a contiguous array that patch kernels index (cached: launches and graphs reuse it)."""
@@ -171,15 +210,19 @@ class Stepper:
                   device=self.device, block_dim=self.block)
 
     # -- one evaluation of the rates -------------------------------------------------------------
-    def evaluate(self, phi, theta, origin, update, y0=None, k1=None, h=0.0, rate=None, out=None, kernels=None):
+    def evaluate(self, phi, theta, origin, update, y0=None, k1=None, h=0.0, rate=None, out=None, kernels=None,
+                 summed=True):
         """One evaluation of the rates of the state (phi, theta), every quantity from this same state, ending
         in the fused rate-and-update kernel: ``update`` (a ``rates.Update``) says what it writes, from y0 =
         (phi, theta) at the start of the step and k1 = its first rate, into ``rate`` and ``out``; at the end
-        of a step (Euler, Heun's corrector) the new phi goes, moved onto its recentred patch, into y0's phi."""
+        of a step (Euler, Heun's corrector) the new phi goes, moved onto its recentred patch, into y0's phi.
+        ``summed``: the current set of lattice sums and the areas are this state's, filled by the previous
+        rate kernel or ``prime``; else that set is zero and a standalone tissue_sums fills it first."""
         k = kernels or self.kernels
         t, ws, m, s = k.terms, self.ws, self.model, self.scalar
         sums, shape = ws.tissue, [self.Lx, self.Ly]
-        self.launch_per_cell(k.tissue_sums, [phi, theta, origin, *shape], sums.flat("sums", "sum_phi") + [ws.area])
+        if not summed:
+            self.launch_tissue_sums(k, phi, theta, origin)
         if t.force or t.torque:
             # Per-cell integrals are stored, not accumulated: no zeroing needed.
             self.launch_per_cell(k.force_and_torque, [phi, theta, origin, *shape, *sums.flat("sums"), self.coefficients,
@@ -188,9 +231,11 @@ class Stepper:
         self.launch_rate(k, phi, theta, origin, update, y0, k1, h, rate, out)
 
     def launch_rate(self, k, phi, theta, origin, update, y0=None, k1=None, h=0.0, rate=None, out=None):
-        """The last kernel of an evaluation (``kernels/rates.py``), reading this evaluation's lattice sums."""
+        """The last kernel of an evaluation (``kernels/rates.py``), reading this evaluation's lattice sums;
+        one that keeps the buffers (``k.clears``) fills the next set (for an update that writes a state)
+        and zeroes the one after, then advances the parity."""
         ws, m, s = self.ws, self.model, self.scalar
-        sums, other = ws.tissue, ws.sums[1 - ws.parity]
+        sums, new, old = ws.tissue, ws.following(1), ws.following(2)
         y0_phi, y0_theta = y0 or (phi, theta)
         k1_phi, k1_theta = k1 or (ws.k1_phi, ws.k1_theta)
         rate_phi, rate_theta = rate or (ws.k2_phi, ws.k2_theta)
@@ -200,13 +245,15 @@ class Stepper:
             [phi, origin, self.Lx, self.Ly, ws.area, ws.force, ws.torque, *sums.flat("sums", "velocity"),
              self.coefficients, s(4 * m.mu / m.A0), s(1 / m.A0), s(2 * m.kappa / m.lambda_), s(1 / m.xi),
              y0_phi, y0_theta, k1_phi, k1_theta, s(h), *self.trig, self.N * self.block],
-            [ws.omega, rate_phi, rate_theta, out_phi, out_theta, y0_phi, ws.centre, *other.arrays()],
+            [ws.omega, rate_phi, rate_theta, out_phi, out_theta, y0_phi, ws.centre, *new.flat("sums", "sum_phi"),
+             *old.arrays()],
         )
         if k.clears:
-            ws.parity = 1 - ws.parity
+            ws.parity = (ws.parity + 1) % 3
 
     # -- time steps ------------------------------------------------------------------------------
     def _launch_step(self, state: State):
+        """One step from the ``Workspace`` invariant, which it leaves holding for the new state."""
         ws, dt, U = self.ws, self.numerics.dt, rates.Update
         phi, theta, origin = state.phi, state.theta, state.origin
         integrator = self.numerics.integrator
@@ -222,11 +269,15 @@ class Stepper:
             wp.launch(self.recentre, self.N, [ws.centre_sums, self.Lx, self.Ly, self.P // 2], [origin, ws.shift, ws.centre],
                       device=self.device)
             self.launch_per_cell(self.shift_patches, [new_phi, ws.shift, self.P, self.block], [phi])
-        # Euler and Heun recentred the patches and moved phi there in their last kernel
+            self.launch_tissue_sums(self.kernels, phi, theta, origin)  # the current set is zero: see _rkl2_stages
+        # Euler and Heun recentred the patches, moved phi there and summed it in their last kernel
 
     def _rkl2_stages(self, phi, theta, origin):
         """The s stages of RKL2; theta is updated in place, the new phi is returned
-        (in one of three stage buffers, rotated so that no stage overwrites what it reads)."""
+        (in one of three stage buffers, rotated so that no stage overwrites what it reads). The first
+        evaluation's kernel (PREDICT) sums Y_1 for the second; the later stage states come from
+        ``stage_update``, so their evaluations sum them standalone (a RATE kernel fills no set: the next one
+        stays zero, as it is after the last)."""
         ws, dev, dt, s = self.ws, self.device, self.numerics.dt, self.scalar
         mu_t1, stages = rkl2_coefficients(self.numerics.stages)
         bufs_phi = [ws.phi_star, ws.phi_next, ws.phi_third]
@@ -238,7 +289,7 @@ class Stepper:
         prev_phi, prev_theta = phi, theta  # Y_{j-2}
         for j, (mu, nu, mu_t, gamma_t) in enumerate(stages, start=2):
             cur_phi, cur_theta = bufs_phi[(j - 2) % 3], bufs_theta[(j - 2) % 3]  # Y_{j-1}
-            self.evaluate(cur_phi, cur_theta, origin, rates.Update.RATE, rate=(ws.k2_phi, ws.k2_theta))
+            self.evaluate(cur_phi, cur_theta, origin, rates.Update.RATE, rate=(ws.k2_phi, ws.k2_theta), summed=j == 2)
             out_phi = bufs_phi[(j - 1) % 3]
             out_theta = theta if j == len(stages) + 1 else bufs_theta[(j - 1) % 3]
             coef = [s(mu), s(nu), s(1 - mu - nu), s(mu_t * dt), s(gamma_t * dt)]
@@ -251,7 +302,7 @@ class Stepper:
 
     def step(self, state: State, n: int = 1):
         """Advance ``state`` by n full steps (on the GPU: replays of a CUDA graph of up to GRAPH_STEPS steps)."""
-        self._clear_if_dirty()
+        self.prime(state)
         if self.device.is_cuda:
             if self._graph_state is not state:
                 self._graphs, self._graph_state = {}, state
@@ -266,16 +317,10 @@ class Stepper:
         state.step += n
         state.time = state.step * self.numerics.dt
 
-    def _clear_if_dirty(self):
-        """Every evaluation of a step leaves the next one's lattice sums zero; an output evaluation does not."""
-        ws = self.ws
-        if ws.dirty:
-            wp.launch(self.diagnostic_kernels.clear_tissue, self.rows * self.Lx, [], ws.tissue.arrays(), device=self.device)
-            ws.dirty = False
-
     def _graph(self, state: State, steps: int):
         """The CUDA graph of ``steps`` consecutive steps of ``state`` from the current parity of the lattice
-        sums, recorded on first use, and the parity it leaves."""
+        sums, recorded on first use, and the parity it leaves. Recorded and replayed only where the
+        ``Workspace`` invariant holds, which every step keeps."""
         key = (steps, self.ws.parity)
         if key not in self._graphs:
             updates = [self.stage_update, self.centre_sums, self.recentre, self.shift_patches]
@@ -291,11 +336,12 @@ class Stepper:
 
     # -- output and health ---------------------------------------------------------------------
     def diagnose(self, state: State) -> Workspace:
-        """Evaluate every output quantity (all terms, stress included) at the current state."""
-        ws = self.ws
-        self._clear_if_dirty()
-        self.evaluate(state.phi, state.theta, state.origin, rates.Update.RATE, kernels=self.diagnostic_kernels)
-        ws.dirty = True
+        """Evaluate every output quantity (all terms, stress included) at the current state, into the current
+        set of lattice sums (``ws.tissue``), which the caller reads; the next step primes again."""
+        ws, k = self.ws, self.diagnostic_kernels
+        ws.ready = None
+        wp.launch(k.clear_tissue, self.rows * self.Lx, [], ws.tissue.arrays(), device=self.device)
+        self.evaluate(state.phi, state.theta, state.origin, rates.Update.RATE, kernels=k, summed=False)
         wp.launch(
             self.diagnostic_kernels.tissue_stress,
             self.rows * self.Lx,
