@@ -3,12 +3,16 @@
 The last kernel of an evaluation: per patch node d phi_i/dt = -dF/dphi_i - v_i . grad phi_i (dF/dphi_i
 and grad phi_i from one stencil neighbourhood), and per cell the vorticity torque omega_i (from the
 same gradients) and d theta_i/dt = K tau_i + J omega_i, combined at once into the integrator's update
-(``Update``), so a stage's rate never makes a round trip through memory unless a later stage needs it. It also zeroes the *other* set of lattice
-accumulators (the lattice sums are double-buffered: this evaluation still reads its own set, the next
-one uses the other; the threads stride over the whole lattice, once per site), so no evaluation needs
-a clearing launch. When it writes the new state of a full step, it also sums the centre of mass and
-moves the patch there (MODEL.md §3): the block computes its new patch, reduces the centre, and then
-writes the patch shifted into the state.
+(``Update``), so a stage's rate never makes a round trip through memory unless a later stage needs it.
+
+It also keeps the lattice sums, which are triple-buffered (``warpcell.stepper.Workspace``): it reads
+this evaluation's set, scatters the tissue sums and areas of the state it writes into the next set, so
+the next evaluation needs no tissue-sums launch, and zeroes the third (read by the previous evaluation;
+the threads stride over the whole lattice, once per site), so no evaluation needs a clearing launch.
+The new state's sums need its angle, known only after the block's omega reduction, so they are a
+second pass over the patch after it: over phi* as written (Heun's predictor) or, when the kernel writes
+the new state of a full step, inside the pass that moves the patch to its new centre of mass (MODEL.md
+§3: the block reduces the centre, then writes the patch shifted into the state, and sums it there).
 """
 
 import functools
@@ -101,8 +105,8 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
         old_velocity: wp.array(dtype=vec2),
     ):
         i, lane = cell_and_lane(wp.tid(), block)
-        # every lane reads what the block overwrites before the first barrier (the tile reductions below),
-        # after which lane 0 may move the origin and write the new area and angle
+        # every lane reads the origin and area before the tile reductions below (block barriers), after which
+        # lane 0 moves the origin and writes the new area
         x0 = origin[i, 0]
         y0 = origin[i, 1]
         row0 = origin[i, 2]
@@ -111,10 +115,6 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
         area_term = scalar(0.0)
         if wp.static(terms.area):
             area_term = area_coef * (scalar(1.0) - area[i] * inv_A0)
-        theta0 = y0_theta[i]
-        k1t = scalar(0.0)
-        if wp.static(update == Update.CORRECT):
-            k1t = k1_theta[i]
         ux = scalar(0.0)
         uy = scalar(0.0)
         if wp.static(moves):
@@ -157,7 +157,9 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
                 clear_sums(site, old_sums, old_sum_phi, old_velocity)
         if wp.static(spins):
             w = wp.tile_sum(wp.tile(w))[0]  # every lane holds the block's sum
-        # d theta_i / dt and the new angle, in every lane (the new state's Q needs it)
+        # d theta_i / dt and the new angle, in every lane (the new state's Q needs it); read here, not at the
+        # start (fewer live registers in the first pass), but before the area's reduction, after which
+        # lane 0 writes the new angle (into y0_theta itself at the end of a step)
         dt_theta = scalar(0.0)
         if wp.static(terms.alignment):
             dt_theta = coefficients[i, 1] * torque[i]
@@ -165,9 +167,9 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
             dt_theta = dt_theta + coefficients[i, 2] * w
         theta_new = scalar(0.0)
         if wp.static(update == Update.PREDICT or update == Update.EULER):
-            theta_new = theta0 + h * dt_theta
+            theta_new = y0_theta[i] + h * dt_theta
         if wp.static(update == Update.CORRECT):
-            theta_new = theta0 + h * (k1t + dt_theta)
+            theta_new = y0_theta[i] + h * (k1_theta[i] + dt_theta)
         ox = x0
         oy = y0
         dx = int(0)

@@ -36,9 +36,16 @@ def test_every_kernel_compiles_for_sm90(scalar, records, tmp_path):
 
 def test_float32_lattice_sums_use_one_vector_reduction_per_node(tmp_path):
     """kernels/scatter.py: on sm_90, float32 tissue sums and velocities are single red.v4 / red.v2
-    instructions; float64 and deterministic mode keep per-component atomics."""
+    instructions, in the standalone tissue sums and in the rate kernels that sum the state they write;
+    float64 and deterministic mode keep per-component atomics."""
     fast = _Kernels(wp.float32, Terms(), False, 0, P, CUDA_CELL_BLOCK)
+    fills = [u for u in rates.Update if u.fills]
     assert "red.global.add.v4.f32" in _ptx(fast.tissue_sums, tmp_path / "a")
     assert "red.global.add.v2.f32" in _ptx(fast.force_and_torque, tmp_path / "b")
+    for u in fills:
+        assert "red.global.add.v4.f32" in _ptx(fast.rate_update[u], tmp_path / "r" / u.value), u
+    assert "red.global.add" not in _ptx(fast.rate_update[rates.Update.RATE], tmp_path / "r" / "rate")
     for other in (_Kernels(wp.float64, Terms(), False, 0, P, CUDA_CELL_BLOCK), _Kernels(wp.float32, Terms(), False, 8, P, CUDA_CELL_BLOCK)):
-        assert "red.global.add.v4" not in _ptx(other.tissue_sums, tmp_path / "c" / str(id(other)))
+        where = tmp_path / "c" / str(id(other))
+        for kernel in [other.tissue_sums] + [other.rate_update[u] for u in fills]:
+            assert "red.global.add.v4" not in _ptx(kernel, where / kernel.key), kernel.key
