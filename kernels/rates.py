@@ -54,8 +54,8 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
     sums' buffers (zeroes the third set; an update that writes a state also scatters that state's sums,
     ``Update.fills``); without it, it touches no lattice sums (output evaluations, RATE only).
     ``records > 0``: deterministic mode (``terms.module_options``), for the scattered sums."""
-    fills = clear and update.fills
-    assert clear or not update.fills, "a state-writing update keeps the lattice buffers"
+    fills = update.fills
+    assert clear or not fills, "a state-writing update keeps the lattice buffers"
     nodes, dr, dc = walk(P, block)
     neighbourhood, laplacian, gradient = stencil.build(scalar, nine_point)
     dF_dphi, _ = free_energy.build(scalar, terms)
