@@ -13,7 +13,7 @@ cd /tmp/pkg || exit 1
 export PYTHONPATH=/tmp/site:/tmp/pkg PYTHONUNBUFFERED=1
 nvidia-smi --query-gpu=name,memory.total,driver_version,clocks.max.sm --format=csv
 [ -n "$NO_TESTS" ] || WARPCELL_TEST_DEVICE=cuda timeout "${TEST_TIMEOUT:-300}" python3 -m pytest -q -p no:cacheprovider \
-  tests/test_reference.py tests/test_physics.py tests/test_stability.py tests/test_batch.py tests/test_determinism.py 2>&1 | tee "$OUT/cuda_tests.log"
+  tests/test_reference.py tests/test_physics.py tests/test_stability.py tests/test_batch.py tests/test_determinism.py tests/test_fused_sums.py 2>&1 | tee "$OUT/cuda_tests.log"
 bench() { python3 scripts/bench.py --device cuda --steps "${STEPS:-500}" "$@"; }
 [ -n "$NO_BENCH" ] || bench --cells ${CELLS:-896 3584 14336 57344} ${BLOCK:+--block $BLOCK} ${PATCH:+--patch $PATCH} --deterministic "${DET:-off}" ${PROFILE:+--profile} \
   --csv "$OUT/bench.csv" 2>&1 | tee "$OUT/bench.log"

@@ -95,7 +95,8 @@ def test_kill_minus_nine_and_resume_is_bit_exact(straight, tmp_path):
     proc.wait()
     _, meta = final_state(store)
     assert meta["step"] < 200, "the run should have been killed before its end"
-    assert open_trajectory(store).step[-1] >= meta["step"]  # the checkpoint's frames are stored
+    every = driver.steps_of(scene, scene["output"]["frame_every"], "frame_every")
+    assert open_trajectory(store).step[-1] >= meta["step"] - meta["step"] % every  # the checkpoint's frames are stored
     assert _writer_exits(proc.pid), "the killed run's writer process outlived it"
     r = cli("resume", store, "--quiet")
     assert r.returncode == 0, r.stderr
