@@ -17,6 +17,7 @@ import tempfile
 import time
 
 import numpy as np
+import zarr
 
 from warpcell import checkpoint
 from warpcell.simulation import CELL_SERIES, TISSUE_FIELDS
@@ -38,6 +39,8 @@ def main(argv=None):
     ap.add_argument("--cells", type=int, default=896)
     ap.add_argument("--patch", type=int, default=45)
     ap.add_argument("--repeat", type=int, default=20)
+    ap.add_argument("--concurrency", type=int, nargs="+", default=[zarr.config.get("async.concurrency")],
+                    help="zarr's async.concurrency values to time the frame append with")
     args = ap.parse_args(argv)
     rng = np.random.default_rng(0)
     # smooth fields (compress like simulation output, unlike white noise)
@@ -51,14 +54,19 @@ def main(argv=None):
     with tempfile.TemporaryDirectory(dir=os.environ.get("TMPDIR")) as d:
         w = TrajectoryWriter.create(os.path.join(d, "t.zarr"), args.L, args.L, args.cells,
                                     field_names=TISSUE_FIELDS, cell_names=CELL_SERIES)
-        frame = median_ms(lambda k: w.append(float(k), k, fields, cells), args.repeat)
+        frame = {}
+        for n, c in enumerate(args.concurrency):
+            with zarr.config.set({"async.concurrency": c}):
+                step0 = n * args.repeat
+                frame[c] = median_ms(lambda k: w.append(float(step0 + k), step0 + k, fields, cells), args.repeat)
         ckpt = os.path.join(d, "checkpoints")
         save = median_ms(lambda k: checkpoint.save_checkpoint(ckpt, arrays, {"step": k}), args.repeat)
         fsync_tree, fsync_path = checkpoint._fsync_tree, checkpoint._fsync_path
         checkpoint._fsync_tree = checkpoint._fsync_path = lambda path: None
         unsynced = median_ms(lambda k: checkpoint.save_checkpoint(ckpt, arrays, {"step": 1000 + k}), args.repeat)
         checkpoint._fsync_tree, checkpoint._fsync_path = fsync_tree, fsync_path
-    print(f"{args.cells} cells, {args.L}^2, patch {args.patch}: frame append {frame:.1f} ms, "
+    appends = ", ".join(f"{ms:.1f} ms (zarr async.concurrency {c})" for c, ms in frame.items())
+    print(f"{args.cells} cells, {args.L}^2, patch {args.patch}: frame append {appends}; "
           f"checkpoint save {save:.1f} ms ({save - unsynced:.1f} ms of it fsync)")
 
 

@@ -6,6 +6,7 @@ import os
 import shutil
 import subprocess
 import sys
+import time
 
 import socket
 import threading
@@ -81,14 +82,14 @@ def test_a_dead_writer_process_is_reported_in_one_line(tmp_path, monkeypatch):
     sim = driver.start(scene, str(tmp_path / "run.zarr"))
     sim.flush_outputs()
     writer = output._writer()
-    writer.process._process.kill()
+    writer.frames.process._process.kill()
     with pytest.raises(RuntimeError, match=r"writer process died \(exit code -9\) while storing to .*run.zarr"):
         driver.run_to_end(sim, scene)
     writer.close()
 
 
-def test_frames_are_stored_by_a_child_process_that_exits_with_its_parent(tmp_path):
-    """The writer is a separate process (no GIL shared with the stepping) and closes cleanly."""
+def test_frames_and_checkpoints_are_stored_by_child_processes_that_exit_with_their_parent(tmp_path):
+    """The writers are separate processes (no GIL shared with the stepping) and close cleanly."""
     script = f"""
 import os
 from test_driver import small_scene
@@ -96,15 +97,17 @@ from warpcell import driver, output
 scene = small_scene()
 sim = driver.start(scene, {str(tmp_path / "run.zarr")!r})
 assert driver.run_to_end(sim, scene)
-print(output._writer().process._process.pid, os.getpid())
+w = output._writer()
+print(w.frames.process.pid, w.checkpoints.process.pid, os.getpid())
 """
     run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300,
                          cwd=os.path.dirname(__file__))
     assert run.returncode == 0, run.stderr
-    child, parent = map(int, run.stdout.split()[-2:])  # after Warp's banner
-    assert child != parent
-    with pytest.raises(ProcessLookupError):
-        os.kill(child, 0)  # gone: the parent's exit closed it
+    *children, parent = map(int, run.stdout.split()[-3:])  # after Warp's banner
+    assert parent not in children and len(set(children)) == 2
+    for child in children:
+        with pytest.raises(ProcessLookupError):
+            os.kill(child, 0)  # gone: the parent's exit closed it
     scene = small_scene()
     frames = driver.steps_of(scene, scene["run"]["t_run"], "") // driver.steps_of(scene, scene["output"]["frame_every"], "")
     assert len(open_trajectory(str(tmp_path / "run.zarr"), verify=True)) == frames + 1
@@ -126,3 +129,36 @@ def test_requests_run_ahead_of_the_writer_by_at_most_its_byte_budget(tmp_path, m
     assert driver.run_to_end(sim, scene)
     output._writer().close()
     assert len(ahead) > 5 and max(ahead) == 1
+
+
+class _FakeProcess:
+    """Stands in for a WriterProcess: records when each request starts and ends; appends are slow."""
+
+    log: list = []
+
+    def call(self, op, path, *args):
+        start = time.perf_counter()
+        time.sleep(0.05 if op == "append" else 0.0)
+        if op == "append" and args[1] == 30:
+            raise OSError("disk full")
+        self.log.append((op, args[1] if op == "append" else args[-1]["step"], start, time.perf_counter()))
+
+    def close(self):
+        pass
+
+
+def test_a_checkpoint_waits_for_the_frames_before_it_and_is_skipped_after_a_failed_one(monkeypatch):
+    monkeypatch.setattr(output, "WriterProcess", _FakeProcess)
+    monkeypatch.setattr(_FakeProcess, "log", [])
+    writer = output._Writer()
+    frames = [writer.submit("append", "t", float(k), k, {}, {}) for k in (10, 20)]
+    first = writer.submit("checkpoint", "ck", {}, {"step": 20})
+    first.result()
+    assert all(f.done() for f in frames)
+    (_, _, _, end20), = [e for e in _FakeProcess.log if e[:2] == ("append", 20)]
+    (_, _, start, _), = [e for e in _FakeProcess.log if e[0] == "checkpoint"]
+    assert start >= end20  # the checkpoint began after the last frame before it was stored
+    writer.submit("append", "t", 30.0, 30, {}, {})
+    with pytest.raises(RuntimeError, match="not checkpointed: an earlier frame write failed"):
+        writer.submit("checkpoint", "ck", {}, {"step": 30}).result()
+    writer.close()

@@ -15,32 +15,56 @@ from warpcell.writer_process import WriterProcess
 from warpcell.trajectory import TrajectoryWriter
 
 
-class _Writer:
-    """The process's writer: a child process that stores frames and checkpoints (``warpcell.writer_process``),
-    fed in order by one thread of this process, which waits for each reply so that the simulation's
-    thread never does. One serves every output of the process (e.g. the stores of 100 replicas).
+class _Lane:
+    """A child process (``warpcell.writer_process``) fed in order by one thread of this process, which waits
+    for each reply so that the simulation's thread never does."""
 
-    Requests may run ahead of the child by up to ``BUDGET`` bytes of data in all (at least one request):
-    a slow store (a checkpoint's fsyncs) then delays the writer, not the stepping, as long as the child
-    keeps up on average; beyond it the simulation's thread waits for the oldest request."""
+    def __init__(self, name: str):
+        self.thread = ThreadPoolExecutor(1, thread_name_prefix=f"warpcell-{name}")
+        self.process = WriterProcess()
+
+    def close(self) -> None:
+        self.thread.shutdown(wait=True)
+        self.process.close()
+
+
+class _Writer:
+    """The process's writer: one lane for the trajectories' requests, one for checkpoints, so that the
+    two stores' work overlaps. A checkpoint is written only after every trajectory request handed over
+    before it has been stored (a checkpoint never names a step whose frames are missing), and not at
+    all if one of them failed. One writer serves every output of the process (e.g. 100 replicas).
+
+    Requests may run ahead of the children by up to ``BUDGET`` bytes of data in all (at least one
+    request): a slow store (a checkpoint's fsyncs) then delays the writer, not the stepping, as long as
+    the children keep up on average; beyond it the simulation's thread waits for the oldest request."""
 
     BUDGET = 256 * 2**20
 
     def __init__(self):
-        self.thread = ThreadPoolExecutor(1, thread_name_prefix="warpcell-writer")
-        self.process = WriterProcess()
+        self.frames, self.checkpoints = _Lane("frames"), _Lane("checkpoints")
+        self._last_frames: Future | None = None  # the trajectory lane's newest request
         self._queued: list[tuple[Future, int]] = []  # unanswered requests and their bytes, oldest first
 
     def submit(self, op: str, path: str, *args) -> Future:
-        future = self.thread.submit(self.process.call, op, path, *args)
+        if op == "checkpoint":
+            future = self.checkpoints.thread.submit(_after, self._last_frames, self.checkpoints.process.call, op, path, *args)
+        else:
+            future = self._last_frames = self.frames.thread.submit(self.frames.process.call, op, path, *args)
         self._queued = [(f, n) for f, n in self._queued if not f.done()] + [(future, _nbytes(args))]
         while len(self._queued) > 1 and sum(n for _, n in self._queued) > self.BUDGET:
             wait([self._queued.pop(0)[0]])  # its result (or error) goes to the callback that made it
         return future
 
     def close(self) -> None:
-        self.thread.shutdown(wait=True)
-        self.process.close()
+        self.frames.close()
+        self.checkpoints.close()
+
+
+def _after(earlier: Future | None, call, *args):
+    """``call(*args)`` once ``earlier`` is done, unless it failed."""
+    if earlier is not None and earlier.exception() is not None:
+        raise RuntimeError(f"not checkpointed: an earlier frame write failed ({earlier.exception()})")
+    return call(*args)
 
 
 def _nbytes(x) -> int:
