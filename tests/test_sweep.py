@@ -137,7 +137,7 @@ def test_each_resulting_scene_is_validated():
 def test_memory_estimate_matches_benchmarks():
     s = validate_scene({"lattice": {"Lx": 400, "Ly": 400}, "cells": {"N": 896}})  # R 8, lambda 4: P = 41
     per_cell = estimate_run_bytes(s) / 896
-    assert 45e3 < per_cell < 49e3  # docs/BENCHMARKS.md: ~47 KB per cell
+    assert 50e3 < per_cell < 54e3  # docs/BENCHMARKS.md: ~52 KB per cell
 
 
 def test_pack_batches_capacity_signature_order():
