@@ -159,8 +159,8 @@ class TrajectoryOutput:
 class Checkpointer:
     """Writes a crash-safe checkpoint (``warpcell.checkpoint``) of the state and the scene.
 
-    The state is copied off the device at once and stored by the process's writer, after every frame
-    handed over before it (one queue), so a checkpoint never names a step whose frames are not in the
+    The state is copied off the device at once and stored by the process's writer after every frame
+    handed over before it (``_Writer``), so a checkpoint never names a step whose frames are not in the
     store. ``flush`` waits for it."""
 
     checkpoints = True  # ``driver.write_checkpoints`` calls every callback that says so

@@ -8,9 +8,9 @@ H100 the paper run took twice as long with output as without. The child (``pytho
 warpcell.writer_process``, started by ``subprocess``: it inherits neither CUDA nor zarr's event-loop
 thread, and never re-runs the user's script as multiprocessing's spawn would) owns one
 ``TrajectoryWriter`` per store and serves requests strictly in order over a socket pair: ``open``,
-``append``, ``trim``, ``close`` a trajectory, ``checkpoint`` a state. In order: a checkpoint handed
-over after a frame is stored after it. Every request gets a reply; a failed one re-raises the
-child's exception in the caller.
+``append``, ``trim``, ``close`` a trajectory, ``checkpoint`` a state. Every request gets a reply; a
+failed one re-raises the child's exception in the caller. (``warpcell.output`` runs one child for
+trajectories and one for checkpoints, and orders the two.)
 
 The child lives and dies with its parent: it has its own session (a Ctrl-C at the terminal reaches
 the parent, which stops with a checkpoint, not the child), and it exits when the parent says so,
