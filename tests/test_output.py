@@ -47,7 +47,7 @@ def test_the_writer_stores_a_checkpoint_after_the_frames_handed_over_before_it(t
     monkeypatch.setattr(checkpoint, "save_checkpoint", lambda d, arrays, meta: seen.append(
         (meta["step"], open_trajectory(store).step[-1])))
     mine, theirs = socket.socketpair()
-    server = threading.Thread(target=writer_process._serve, args=(Connection(theirs.detach()), os.getppid()))
+    server = threading.Thread(target=writer_process._serve, args=(Connection(theirs.detach()), None, os.getppid()))
     server.start()
     conn = Connection(mine.detach())
     requests = [("open", store, False)]
@@ -162,3 +162,27 @@ def test_a_checkpoint_waits_for_the_frames_before_it_and_is_skipped_after_a_fail
     with pytest.raises(RuntimeError, match="not checkpointed: an earlier frame write failed"):
         writer.submit("checkpoint", "ck", {}, {"step": 30}).result()
     writer.close()
+
+
+def test_arrays_travel_through_the_shared_buffer_bit_for_bit_and_it_grows(tmp_path):
+    """Every numeric array of a request (any dtype, 0-d, empty, strided, nested in dicts and tuples)
+    reaches the child intact through the shared buffer, which is replaced by a larger one when a
+    request needs more."""
+    rng = np.random.default_rng(1)
+    small = {"a": rng.random((3, 5)), "b": (np.ones(4, np.int32), np.array(2.5, np.float32)),
+             "c": np.zeros((0, 3), np.float64), "d": np.arange(6, dtype=np.int64).reshape(2, 3)[:, ::2], "e": "text"}
+    buffer = bytearray(writer_process.payload_bytes(small))
+    back = writer_process._unpack(writer_process._pack(small, buffer, [0]), buffer)
+    assert back["e"] == "text" and isinstance(back["b"], tuple)
+    for got, want in ((back["a"], small["a"]), (back["b"][0], small["b"][0]), (back["b"][1], small["b"][1]),
+                      (back["c"], small["c"]), (back["d"], small["d"])):
+        assert got.dtype == want.dtype and got.shape == want.shape and np.array_equal(got, want)
+    process = writer_process.WriterProcess()
+    try:
+        for step, n in enumerate((10, 10_000, 1_000_000)):  # 80 B, 80 KB, 8 MB: the buffer grows twice
+            arrays = {"x": rng.random(n), "i": rng.integers(0, 9, (n, 2)).astype(np.int32)}
+            process.call("checkpoint", str(tmp_path / "ck"), arrays, {"step": step})
+            stored, meta = checkpoint.load_checkpoint(str(tmp_path / "ck"))
+            assert meta["step"] == step and all(np.array_equal(stored[k], v) for k, v in arrays.items())
+    finally:
+        process.close()

@@ -8,10 +8,8 @@ import sys
 import time
 from concurrent.futures import Future, ThreadPoolExecutor, wait
 
-import numpy as np
-
 from warpcell import __version__
-from warpcell.writer_process import WriterProcess
+from warpcell.writer_process import WriterProcess, payload_bytes
 from warpcell.trajectory import TrajectoryWriter
 
 
@@ -50,7 +48,7 @@ class _Writer:
             future = self.checkpoints.thread.submit(_after, self._last_frames, self.checkpoints.process.call, op, path, *args)
         else:
             future = self._last_frames = self.frames.thread.submit(self.frames.process.call, op, path, *args)
-        self._queued = [(f, n) for f, n in self._queued if not f.done()] + [(future, _nbytes(args))]
+        self._queued = [(f, n) for f, n in self._queued if not f.done()] + [(future, payload_bytes(args))]
         while len(self._queued) > 1 and sum(n for _, n in self._queued) > self.BUDGET:
             wait([self._queued.pop(0)[0]])  # its result (or error) goes to the callback that made it
         return future
@@ -65,17 +63,6 @@ def _after(earlier: Future | None, call, *args):
     if earlier is not None and earlier.exception() is not None:
         raise RuntimeError(f"not checkpointed: an earlier frame write failed ({earlier.exception()})")
     return call(*args)
-
-
-def _nbytes(x) -> int:
-    """The array bytes in a request's arguments (arrays, and dicts, lists and tuples of them)."""
-    if isinstance(x, np.ndarray):
-        return x.nbytes
-    if isinstance(x, dict):
-        return sum(_nbytes(v) for v in x.values())
-    if isinstance(x, (list, tuple)):
-        return sum(_nbytes(v) for v in x)
-    return 0
 
 
 _WRITER: _Writer | None = None

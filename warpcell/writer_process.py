@@ -12,6 +12,12 @@ thread, and never re-runs the user's script as multiprocessing's spawn would) ow
 failed one re-raises the child's exception in the caller. (``warpcell.output`` runs one child for
 trajectories and one for checkpoints, and orders the two.)
 
+Arrays travel through a shared memory buffer (a ``memfd`` handed to the child over the socket, grown
+when a request needs more), not through the socket: a pickled paper-scene frame cost ~15 ms of copies
+per frame on each side, a third of the writer's time. The parent copies a request's arrays into the
+buffer once; the child stores straight from views of it, and the buffer is reused only after the
+child's reply.
+
 The child lives and dies with its parent: it has its own session (a Ctrl-C at the terminal reaches
 the parent, which stops with a checkpoint, not the child), and it exits when the parent says so,
 closes the socket, or dies: a run killed at any moment stops writing within a tenth of a second,
@@ -20,6 +26,7 @@ so a resumed run never shares its store with an orphan.
 
 from __future__ import annotations
 
+import mmap
 import os
 import socket
 import subprocess
@@ -27,6 +34,8 @@ import sys
 import threading
 import time
 from multiprocessing.connection import Connection
+
+import numpy as np
 
 
 class WriterProcess:
@@ -38,8 +47,10 @@ class WriterProcess:
             [sys.executable, "-m", "warpcell.writer_process", str(theirs.fileno()), str(os.getpid())],
             pass_fds=[theirs.fileno()], stdin=subprocess.DEVNULL, start_new_session=True)
         theirs.close()
-        self._conn = Connection(mine.detach())
+        self._socket = mine  # for handing over the shared buffer
+        self._conn = Connection(os.dup(mine.fileno()))
         self._lock = threading.Lock()  # one request and its reply at a time
+        self._shared: mmap.mmap | None = None
 
     @property
     def pid(self) -> int:
@@ -50,7 +61,8 @@ class WriterProcess:
             if self._conn is None:
                 raise RuntimeError("the writer process is closed")
             try:
-                self._conn.send((op, path, *args))
+                request = (op, path, *self._share(args))
+                self._conn.send(request)
                 ok, value = self._conn.recv()
             except (EOFError, OSError) as e:
                 code = self._process.poll()
@@ -58,6 +70,27 @@ class WriterProcess:
         if not ok:
             raise value
         return value
+
+    def _share(self, args):
+        """``args`` with their arrays copied into the shared buffer (grown first if they do not fit)."""
+        need = payload_bytes(args)
+        if need == 0 or not hasattr(os, "memfd_create"):
+            return args
+        if self._shared is None or len(self._shared) < need:
+            size = max(need, 2 * len(self._shared or b""))
+            fd = os.memfd_create("warpcell-writer")
+            try:
+                os.posix_fallocate(fd, 0, size)  # fails here, not with SIGBUS later, if memory is short
+                shared = mmap.mmap(fd, size)
+                self._conn.send(("buffer", "", size))
+                socket.send_fds(self._socket, [b"F"], [fd])
+                ok, value = self._conn.recv()
+            finally:
+                os.close(fd)
+            if not ok:
+                raise value
+            self._shared = shared  # the old buffer is unmapped once nothing views it
+        return _pack(args, self._shared, [0])
 
     def close(self, timeout: float = 60.0) -> None:
         """Let the child finish its requests and close its stores; wait for it to exit."""
@@ -70,10 +103,65 @@ class WriterProcess:
                 pass
             self._conn.close()
             self._conn = None
+            self._socket.close()
         try:
             self._process.wait(timeout)
         except subprocess.TimeoutExpired:
             self._process.kill()
+
+
+ALIGN = 64  # bytes: every array in the shared buffer starts on a cache line
+
+
+class _Shared:
+    """Stands for an array that lies in the shared buffer."""
+
+    def __init__(self, offset: int, dtype: str, shape: tuple):
+        self.offset, self.dtype, self.shape = offset, dtype, shape
+
+
+def _is_array(x) -> bool:
+    return isinstance(x, np.ndarray) and x.dtype.kind in "biufc"
+
+
+def payload_bytes(x) -> int:
+    """Bytes of the numeric arrays in ``x`` (arrays, and dicts, lists and tuples of them), as laid out in
+    the shared buffer."""
+    if _is_array(x):
+        return -(-x.nbytes // ALIGN) * ALIGN
+    if isinstance(x, dict):
+        return sum(payload_bytes(v) for v in x.values())
+    if isinstance(x, (list, tuple)):
+        return sum(payload_bytes(v) for v in x)
+    return 0
+
+
+def _pack(x, buffer, offset: list):
+    """``x`` with every numeric array copied into ``buffer`` at ``offset[0]`` on (advanced past it)."""
+    if _is_array(x):
+        a = np.asarray(x, order="C")  # (ascontiguousarray would make a 0-d array 1-d)
+        np.frombuffer(buffer, np.uint8, a.nbytes, offset[0])[:] = a.reshape(-1).view(np.uint8)
+        placed = _Shared(offset[0], a.dtype.str, a.shape)
+        offset[0] += payload_bytes(a)
+        return placed
+    if isinstance(x, dict):
+        return {k: _pack(v, buffer, offset) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return type(x)(_pack(v, buffer, offset) for v in x)
+    return x
+
+
+def _unpack(x, buffer):
+    """The inverse of ``_pack``: views of ``buffer`` for the placeholders."""
+    if isinstance(x, _Shared):
+        dtype = np.dtype(x.dtype)
+        count = int(np.prod(x.shape, dtype=np.int64))
+        return np.frombuffer(buffer, dtype, count, x.offset).reshape(x.shape)
+    if isinstance(x, dict):
+        return {k: _unpack(v, buffer) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return type(x)(_unpack(v, buffer) for v in x)
+    return x
 
 
 def _exit_with(parent: int) -> None:
@@ -83,12 +171,13 @@ def _exit_with(parent: int) -> None:
     os._exit(1)
 
 
-def _serve(conn: Connection, parent: int) -> None:
+def _serve(conn: Connection, sock: socket.socket, parent: int) -> None:
     from warpcell.checkpoint import save_checkpoint
     from warpcell.trajectory import TrajectoryWriter
 
     threading.Thread(target=_exit_with, args=(parent,), daemon=True).start()
     writers: dict[str, TrajectoryWriter] = {}
+    shared = None
     while True:
         try:
             request = conn.recv()
@@ -98,7 +187,13 @@ def _serve(conn: Connection, parent: int) -> None:
             break
         op, path, *args = request
         try:
-            if op == "open":
+            args = _unpack(args, shared)
+            if op == "buffer":  # a new shared buffer, whose descriptor follows on the socket
+                _, fds, _, _ = socket.recv_fds(sock, 1, 1)
+                shared = mmap.mmap(fds[0], args[0])
+                os.close(fds[0])
+                value = None
+            elif op == "open":
                 writers[path] = TrajectoryWriter.open(path, fsync=args[0])
                 value = None
             elif op == "append":
@@ -122,4 +217,7 @@ def _serve(conn: Connection, parent: int) -> None:
 
 
 if __name__ == "__main__":
-    _serve(Connection(int(sys.argv[1])), int(sys.argv[2]))
+    from warpcell import writer_process  # the module itself, not this __main__ copy: requests unpickle into its classes
+
+    fd = int(sys.argv[1])
+    writer_process._serve(Connection(os.dup(fd)), socket.socket(fileno=fd), int(sys.argv[2]))
