@@ -11,7 +11,7 @@ from typing import Any
 
 from warpcell.checkpoint import load_checkpoint
 from warpcell.errors import ParameterError, StoreError
-from warpcell.output import Checkpointer, Progress, TrajectoryOutput
+from warpcell.output import Checkpointer, Progress, TrajectoryOutput, start_writer
 from warpcell.simulation import Simulation
 from warpcell.trajectory import TrajectoryWriter, open_trajectory
 
@@ -57,6 +57,7 @@ def start(scene: dict, store: str, *, device: str | None = None, overwrite: bool
     steps_of(scene, scene["run"]["t_run"], "run.t_run")
     if os.path.exists(store) and (not os.path.isdir(store) or os.listdir(store)) and not overwrite:
         raise StoreError(f"{store}: exists; use 'warpcell resume {store}' to continue it, or --overwrite to replace it")
+    start_writer()  # its processes start up while the cells are seeded and relaxed
     sim = build_simulation(scene, device)
     writer = TrajectoryWriter.create(store, sim.state.Lx, sim.state.Ly, sim.n_cells,
                                      {"scene": scene},
@@ -72,6 +73,7 @@ def start(scene: dict, store: str, *, device: str | None = None, overwrite: bool
 def resume(store: str, *, device: str | None = None, fallback: bool = False, progress: bool = False) -> tuple[Simulation, dict]:
     """Continue a run from its last good checkpoint: frames after it are dropped and recomputed."""
     open_trajectory(store)  # a foreign or broken store fails here, before anything is touched
+    start_writer()
     arrays, meta = load_checkpoint(os.path.join(store, "checkpoints"), fallback=fallback)
     scene = meta.get("scene")
     if not isinstance(scene, dict) or not {"phi", "origin", "theta"} <= set(arrays):

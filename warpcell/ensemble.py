@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from warpcell.errors import ParameterError
-from warpcell.output import Checkpointer, TrajectoryOutput
+from warpcell.output import Checkpointer, TrajectoryOutput, start_writer
 from warpcell.trajectory import TrajectoryWriter
 
 if TYPE_CHECKING:
@@ -89,6 +89,7 @@ def start_batch(scenes: list[dict], stores: list[str], *, device: str | None = N
         if os.path.exists(store) and (not os.path.isdir(store) or os.listdir(store)):
             raise ParameterError(f"{store}: exists; a batch starts new runs only")
     cells, lattice = first["cells"], first["lattice"]
+    start_writer()  # its processes start up while the cells are seeded and relaxed
     sims = [Simulation.seeded(cells["N"], lattice["Lx"], lattice["Ly"], params_from_scene(s), init=cells["init"],
                               seed=s["run"]["seed"], random_angles=cells["random_angles"],
                               device=device or first["run"]["device"]) for s in scenes]

@@ -75,6 +75,12 @@ def _writer() -> _Writer:
     return _WRITER
 
 
+def start_writer() -> None:
+    """Start this process's writer now (its children take ~1 s to import zarr): the first frame or
+    checkpoint handed over then need not wait for them."""
+    _writer()
+
+
 def _close_writer() -> None:
     if _WRITER is not None:
         _WRITER.close()
