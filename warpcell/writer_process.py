@@ -80,8 +80,11 @@ class WriterProcess:
             size = max(need, 2 * len(self._shared or b""))
             fd = os.memfd_create("warpcell-writer")
             try:
-                os.posix_fallocate(fd, 0, size)  # fails here, not with SIGBUS later, if memory is short
-                shared = mmap.mmap(fd, size)
+                try:
+                    os.posix_fallocate(fd, 0, size)  # fails here, not with SIGBUS later, if memory is short
+                    shared = mmap.mmap(fd, size)
+                except OSError:
+                    return args  # no room for a shared buffer: this request goes pickled
                 self._conn.send(("buffer", "", size))
                 socket.send_fds(self._socket, [b"F"], [fd])
                 ok, value = self._conn.recv()
