@@ -4,7 +4,8 @@
 # Expects warp-lang and zarr in /tmp/site (../shared/gpu/stage-wheels.sh).
 # There is no pip install there: /tmp/pkg mirrors the installed layout (kernels/ -> warpcell/kernels).
 # Knobs (environment): NO_TESTS, NO_BENCH, TEST_TIMEOUT, CELLS, STEPS, DET (off|on|both), PROFILE, BLOCK, PATCH,
-# RESTART (t_run of scripts/restart_identity.py), PAPER_RUN (PAPER_ARGS: extra CLI arguments, PAPER_TAG: log name), REPLICAS, BIG_CELLS, BLOCK_SWEEP,
+# RESTART (t_run of scripts/restart_identity.py), PAPER_RUN (PAPER_ARGS: extra CLI arguments, PAPER_TAG: log name),
+# TIMING (scripts/output_cost.py and scripts/run_timing.py on the paper scene), REPLICAS, BIG_CELLS, BLOCK_SWEEP,
 # NCU (cell counts: Nsight Compute report of one step's kernels, scripts/profile_step.py).
 set -o pipefail
 OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"
@@ -26,6 +27,10 @@ if [ -n "$PAPER_RUN" ]; then  # the paper scene end to end through the CLI, outp
   { time python3 -m warpcell run paper --out /tmp/paper.zarr --device cuda --overwrite --quiet $PAPER_ARGS ; } 2>&1 \
     | tee "$OUT/paper_run$PAPER_TAG.log"
   du -sh /tmp/paper.zarr | tee -a "$OUT/paper_run$PAPER_TAG.log"
+fi
+if [ -n "$TIMING" ]; then  # where the paper run's wall goes, and what a frame and a checkpoint cost on this host
+  python3 scripts/output_cost.py --concurrency 10 32 2>&1 | tee "$OUT/timing.log"
+  python3 scripts/run_timing.py paper --device cuda $PAPER_ARGS 2>&1 | grep -v "^Warp\|^Module\|^   " | tee -a "$OUT/timing.log"
 fi
 [ -z "$REPLICAS" ] || bench --cells --replicas "$REPLICAS" 2>&1 | tee "$OUT/replicas.log"
 [ -z "$BIG_CELLS" ] || bench --cells $BIG_CELLS ${PROFILE:+--profile} --max-seconds 5 --csv "$OUT/bench_big.csv" 2>&1 | tee "$OUT/bench_big.log"
