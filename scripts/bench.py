@@ -68,7 +68,8 @@ def kernel_profile(sim, steps: int = 5) -> None:
 
 
 def bench(n_cells: int, device: str, steps: int, precision: str, integrator: str, block: int | None = None,
-          deterministic: bool = False, profile: bool = False, max_seconds: float = 10.0, patch: int | None = None):
+          deterministic: bool = False, profile: bool = False, max_seconds: float = 10.0, patch: int | None = None,
+          sync_every: int = 10):
     L = int(round(400 * math.sqrt(n_cells / 896)))
     params = {**PAPER, "precision": precision, "integrator": integrator, "deterministic": deterministic}
     if patch is not None:
@@ -82,8 +83,9 @@ def bench(n_cells: int, device: str, steps: int, precision: str, integrator: str
     t = time.perf_counter()
     done, elapsed = 0, 0.0
     while done < steps and (done < 10 or elapsed < max_seconds):  # large scenes: fewer steps, at least 10
-        sim.step(10)
-        done += 10
+        n = min(sync_every, steps - done) if done >= 10 else 10
+        sim.step(n)  # its health checks are pipelined within these n steps, as in a run
+        done += n
         wp.synchronize_device(sim.device)
         elapsed = time.perf_counter() - t
     steps = done
@@ -134,6 +136,9 @@ def main(argv=None):
                     help="numerics.deterministic: fixed-order lattice sums on CUDA")
     ap.add_argument("--profile", action="store_true", help="also print GPU time per kernel")
     ap.add_argument("--patch", type=int, default=None, help="patch side (default: the paper preset's; 0: automatic)")
+    ap.add_argument("--sync-every", type=int, default=10,
+                    help="steps between host syncs of the timing loop (10: the rows in docs/BENCHMARKS.md; a run "
+                         "syncs only at its callbacks, so e.g. 250 measures a run's pipelined rate)")
     ap.add_argument("--block", type=int, nargs="+", default=[None],
                     help="threads per cell (default: 1 on CPU, warpcell.stepper.CUDA_CELL_BLOCK on CUDA)")
     args = ap.parse_args(argv)
@@ -146,7 +151,7 @@ def main(argv=None):
     for n in args.cells:
         for mode, det in [(m, d) for m in modes for d in determinism]:
             r = bench(n, args.device, args.steps, args.precision, args.integrator, mode, det, args.profile, args.max_seconds,
-                      args.patch)
+                      args.patch, args.sync_every)
             r["roofline_fraction"] = r["achieved_GBps"] * 1e9 / bw
             rows.append(r)
             print(f"N={r['cells']:>8} L={r['L']:>6} P={r['P']} block={r['block']} det={int(r['deterministic'])} steps/s={r['steps_per_s']:10.1f} "
