@@ -127,44 +127,59 @@ def _is_array(x) -> bool:
     return isinstance(x, np.ndarray) and x.dtype.kind in "biufc"
 
 
+def _leaves(x):
+    """The leaves of ``x``: dicts, lists and tuples are walked, anything else is a leaf."""
+    if isinstance(x, dict):
+        x = x.values()
+    elif not isinstance(x, (list, tuple)):
+        yield x
+        return
+    for v in x:
+        yield from _leaves(v)
+
+
+def _map(x, f):
+    """``x`` with ``f`` applied to each of its leaves (``_leaves``), its dicts, lists and tuples rebuilt."""
+    if isinstance(x, dict):
+        return {k: _map(v, f) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return type(x)(_map(v, f) for v in x)
+    return f(x)
+
+
+def _aligned(nbytes: int) -> int:
+    return -(-nbytes // ALIGN) * ALIGN
+
+
 def payload_bytes(x) -> int:
     """Bytes of the numeric arrays in ``x`` (arrays, and dicts, lists and tuples of them), as laid out in
     the shared buffer."""
-    if _is_array(x):
-        return -(-x.nbytes // ALIGN) * ALIGN
-    if isinstance(x, dict):
-        return sum(payload_bytes(v) for v in x.values())
-    if isinstance(x, (list, tuple)):
-        return sum(payload_bytes(v) for v in x)
-    return 0
+    return sum(_aligned(v.nbytes) for v in _leaves(x) if _is_array(v))
 
 
 def _pack(x, buffer, offset: list):
     """``x`` with every numeric array copied into ``buffer`` at ``offset[0]`` on (advanced past it)."""
-    if _is_array(x):
-        a = np.asarray(x, order="C")  # (ascontiguousarray would make a 0-d array 1-d)
+    def place(v):
+        if not _is_array(v):
+            return v
+        a = np.asarray(v, order="C")  # (ascontiguousarray would make a 0-d array 1-d)
         np.frombuffer(buffer, np.uint8, a.nbytes, offset[0])[:] = a.reshape(-1).view(np.uint8)
         placed = _Shared(offset[0], a.dtype.str, a.shape)
-        offset[0] += payload_bytes(a)
+        offset[0] += _aligned(a.nbytes)
         return placed
-    if isinstance(x, dict):
-        return {k: _pack(v, buffer, offset) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return type(x)(_pack(v, buffer, offset) for v in x)
-    return x
+
+    return _map(x, place)
 
 
 def _unpack(x, buffer):
     """The inverse of ``_pack``: views of ``buffer`` for the placeholders."""
-    if isinstance(x, _Shared):
-        dtype = np.dtype(x.dtype)
-        count = int(np.prod(x.shape, dtype=np.int64))
-        return np.frombuffer(buffer, dtype, count, x.offset).reshape(x.shape)
-    if isinstance(x, dict):
-        return {k: _unpack(v, buffer) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return type(x)(_unpack(v, buffer) for v in x)
-    return x
+    def view(v):
+        if not isinstance(v, _Shared):
+            return v
+        count = int(np.prod(v.shape, dtype=np.int64))
+        return np.frombuffer(buffer, np.dtype(v.dtype), count, v.offset).reshape(v.shape)
+
+    return _map(x, view)
 
 
 def _exit_with(parent: int) -> None:
