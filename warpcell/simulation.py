@@ -187,9 +187,8 @@ class Simulation:
                           self.state.Lx, self.state.Ly, self.scalar, self.device, workspace=self.stepper.ws,
                           replicas=self.state.replicas)
         passive.set_replica_models([m.passive() for m in self.replica_models], self.replica_sizes)
-        self._advance(passive, steps, [m.passive() for m in self.replica_models])
+        self._advance(passive, steps, [m.passive() for m in self.replica_models])  # (empties the cache)
         self.state.step, self.state.time = 0, 0.0
-        self._cache = {}
 
     # -- time stepping -------------------------------------------------------------------------
     def step(self, n: int = 1) -> None:

@@ -348,7 +348,7 @@ class Stepper:
         wp.launch(k.clear_tissue, self.rows * self.Lx, [], ws.tissue.arrays(), device=self.device)
         self.evaluate(state.phi, state.theta, state.origin, rates.Update.RATE, kernels=k, summed=False)
         wp.launch(
-            self.diagnostic_kernels.tissue_stress,
+            k.tissue_stress,
             self.rows * self.Lx,
             [*ws.tissue.flat("sums"), self.scalar(2 * self.model.kappa / self.model.lambda_),
              self.replica_zeta, self.Lx, self.Ly],
