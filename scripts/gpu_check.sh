@@ -14,7 +14,7 @@ cd /tmp/pkg || exit 1
 export PYTHONPATH=/tmp/site:/tmp/pkg PYTHONUNBUFFERED=1
 nvidia-smi --query-gpu=name,memory.total,driver_version,clocks.max.sm --format=csv
 [ -n "$NO_TESTS" ] || WARPCELL_TEST_DEVICE=cuda timeout "${TEST_TIMEOUT:-300}" python3 -m pytest -q -p no:cacheprovider \
-  tests/test_reference.py tests/test_physics.py tests/test_stability.py tests/test_batch.py tests/test_determinism.py tests/test_fused_sums.py 2>&1 | tee "$OUT/cuda_tests.log"
+  tests/test_reference.py tests/test_physics.py tests/test_stability.py tests/test_batch.py tests/test_determinism.py tests/test_fused_sums.py tests/test_transfer.py 2>&1 | tee "$OUT/cuda_tests.log"
 bench() { python3 scripts/bench.py --device cuda --steps "${STEPS:-500}" "$@"; }
 [ -n "$NO_BENCH" ] || bench --cells ${CELLS:-896 3584 14336 57344} ${BLOCK:+--block $BLOCK} ${PATCH:+--patch $PATCH} --deterministic "${DET:-off}" ${PROFILE:+--profile} \
   --csv "$OUT/bench.csv" 2>&1 | tee "$OUT/bench.log"
@@ -30,7 +30,7 @@ if [ -n "$PAPER_RUN" ]; then  # the paper scene end to end through the CLI, outp
 fi
 if [ -n "$TIMING" ]; then  # where the paper run's wall goes, and what a frame and a checkpoint cost on this host
   python3 scripts/output_cost.py --concurrency 10 32 2>&1 | tee "$OUT/timing.log"
-  python3 scripts/run_timing.py paper --device cuda $PAPER_ARGS 2>&1 | grep -v "^Warp\|^Module\|^   " | tee -a "$OUT/timing.log"
+  python3 scripts/run_timing.py paper --device cuda --profile-start $PAPER_ARGS 2>&1 | grep -v "^Warp\|^Module\|^   *[A-Z\"]" | tee -a "$OUT/timing.log"
 fi
 [ -z "$REPLICAS" ] || bench --cells --replicas "$REPLICAS" 2>&1 | tee "$OUT/replicas.log"
 [ -z "$BIG_CELLS" ] || bench --cells $BIG_CELLS ${PROFILE:+--profile} --max-seconds 5 --csv "$OUT/bench_big.csv" 2>&1 | tee "$OUT/bench_big.log"

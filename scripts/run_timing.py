@@ -1,7 +1,7 @@
 """Where a run's wall time goes: stepping, the output callbacks in the simulation's thread, and the
 writer process's time per request (measured around each request in the parent's writer thread).
 
-    python scripts/run_timing.py paper --device cuda [--set output.checkpoint_every=15000 ...]
+    python scripts/run_timing.py paper --device cuda [--set output.checkpoint_every=15000 ...] [--profile-start]
 
 The stepping time includes waiting for the GPU; the callbacks' time is what the simulation's thread
 spends copying frames and checkpoints off the device and handing them over (the GPU idles then);
@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import argparse
 import collections
+import cProfile
+import pstats
 import tempfile
 import time
 
@@ -37,6 +39,7 @@ def main(argv=None):
     ap.add_argument("scene")
     ap.add_argument("--device", default="cuda")
     ap.add_argument("--set", action="append", default=[])
+    ap.add_argument("--profile-start", action="store_true", help="print where the start goes (cProfile, top 25)")
     args = ap.parse_args(argv)
     scene = apply_overrides(load_preset(args.scene), args.set)
     totals = collections.defaultdict(lambda: (0, 0.0))
@@ -50,9 +53,15 @@ def main(argv=None):
 
     WriterProcess.call = call_by_op
     with tempfile.TemporaryDirectory() as d:
+        profile = cProfile.Profile() if args.profile_start else None
         t0 = time.perf_counter()
+        if profile:
+            profile.enable()
         sim = driver.start(scene, f"{d}/run.zarr", device=args.device)
         t1 = time.perf_counter()
+        if profile:
+            profile.disable()
+            pstats.Stats(profile).sort_stats("cumulative").print_stats(25)
         driver.run_to_end(sim, scene)
         t2 = time.perf_counter()
     print(f"{args.scene} {' '.join(args.set)}: start (seed, relax, frame 0, checkpoint 0) {t1 - t0:.2f} s, run {t2 - t1:.2f} s")

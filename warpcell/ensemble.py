@@ -13,6 +13,7 @@ import numpy as np
 from warpcell.errors import ParameterError
 from warpcell.output import Checkpointer, TrajectoryOutput, start_writer
 from warpcell.trajectory import TrajectoryWriter
+from warpcell.transfer import Deferred
 
 if TYPE_CHECKING:
     from warpcell.simulation import Simulation
@@ -33,16 +34,30 @@ class ReplicaView:
     step_count = property(lambda self: self.batch.step_count)
 
     def tissue_fields(self) -> dict[str, np.ndarray]:
-        return {k: v[self.rows] for k, v in self.batch.tissue_fields().items()}
+        return dict(self.request_output().result()["fields"])
 
     def cell_series(self) -> dict[str, np.ndarray]:
-        return {k: v[self.cells] for k, v in self.batch.cell_series().items()}
+        return dict(self.request_output().result()["cells"])
 
     def checkpoint_arrays(self) -> dict[str, np.ndarray]:
-        arrays = {k: v[self.cells] for k, v in self.batch.checkpoint_arrays().items()}
-        arrays["origin"] = arrays["origin"].copy()
-        arrays["origin"][:, 2] = 0  # as if alone
-        return arrays
+        return self.request_checkpoint().result()
+
+    def request_output(self) -> Deferred:
+        """This replica's slice of the batch's output (``Simulation.request_output``)."""
+        whole = self.batch.request_output()
+        return whole.then(lambda out: {"fields": {k: v[self.rows] for k, v in out["fields"].items()},
+                                       "cells": {k: v[self.cells] for k, v in out["cells"].items()}},
+                          whole.nbytes // len(self.batch.replica_sizes))
+
+    def request_checkpoint(self) -> Deferred:
+        def own(batch_arrays):
+            arrays = {k: v[self.cells] for k, v in batch_arrays.items()}
+            arrays["origin"] = arrays["origin"].copy()
+            arrays["origin"][:, 2] = 0  # as if alone
+            return arrays
+
+        whole = self.batch.request_checkpoint()
+        return whole.then(own, whole.nbytes // len(self.batch.replica_sizes))
 
 
 class EachReplica:

@@ -9,8 +9,9 @@ import time
 from concurrent.futures import Future, ThreadPoolExecutor, wait
 
 from warpcell import __version__
-from warpcell.writer_process import WriterProcess, payload_bytes
 from warpcell.trajectory import TrajectoryWriter
+from warpcell.transfer import Deferred
+from warpcell.writer_process import WriterProcess, leaves, map_leaves, payload_bytes
 
 
 class _Lane:
@@ -20,6 +21,11 @@ class _Lane:
     def __init__(self, name: str):
         self.thread = ThreadPoolExecutor(1, thread_name_prefix=f"warpcell-{name}")
         self.process = WriterProcess()
+
+    def call(self, op: str, path: str, *args):
+        """The child's reply to a request whose ``Deferred`` values (``warpcell.transfer``) arrive first: this
+        thread waits for the device, not the simulation's."""
+        return self.process.call(op, path, *map_leaves(args, lambda v: v.result() if isinstance(v, Deferred) else v))
 
     def close(self) -> None:
         self.thread.shutdown(wait=True)
@@ -45,10 +51,11 @@ class _Writer:
 
     def submit(self, op: str, path: str, *args) -> Future:
         if op == "checkpoint":
-            future = self.checkpoints.thread.submit(_after, self._last_frames, self.checkpoints.process.call, op, path, *args)
+            future = self.checkpoints.thread.submit(_after, self._last_frames, self.checkpoints.call, op, path, *args)
         else:
-            future = self._last_frames = self.frames.thread.submit(self.frames.process.call, op, path, *args)
-        self._queued = [(f, n) for f, n in self._queued if not f.done()] + [(future, payload_bytes(args))]
+            future = self._last_frames = self.frames.thread.submit(self.frames.call, op, path, *args)
+        size = payload_bytes(args) + sum(v.nbytes for v in leaves(args) if isinstance(v, Deferred))
+        self._queued = [(f, n) for f, n in self._queued if not f.done()] + [(future, size)]
         while len(self._queued) > 1 and sum(n for _, n in self._queued) > self.BUDGET:
             wait([self._queued.pop(0)[0]])  # its result (or error) goes to the callback that made it
         return future
@@ -116,9 +123,10 @@ class _Requests:
 class TrajectoryOutput:
     """Appends the tissue fields and per-cell series of the current (checked) state as one frame.
 
-    The frame is copied off the device at once; with ``background`` (the default) the process's writer
-    stores it while the simulation steps on (the store then belongs to the writer's child process:
-    ``writer`` is trimmed and not used again). ``flush`` waits for the frames handed over.
+    The frame's copy off the device is queued at once (``Simulation.request_output``); with ``background``
+    (the default) the process's writer waits for it and stores it while the simulation steps on (the
+    store then belongs to the writer's child process: ``writer`` is trimmed and not used again).
+    ``flush`` waits for the frames handed over.
     """
 
     def __init__(self, writer: TrajectoryWriter, background: bool = True):
@@ -132,12 +140,13 @@ class TrajectoryOutput:
     def __call__(self, sim) -> None:
         if self.last_step == sim.step_count:
             return  # this step's frame is already there (a resumed run starts on it)
-        frame = (sim.time, sim.step_count, sim.tissue_fields(), sim.cell_series())
+        output = sim.request_output()
         self.last_step = sim.step_count
         if self._requests is None:
-            self.writer.append(*frame)
+            self.writer.append(sim.time, sim.step_count, output.result()["fields"], output.result()["cells"])
         else:
-            self._requests.submit("append", self.writer.path, *frame)
+            self._requests.submit("append", self.writer.path, sim.time, sim.step_count,
+                                  output.then(lambda o: o["fields"]), output.then(lambda o: o["cells"], 0))
 
     def flush(self) -> None:
         """Wait until every frame handed over is in the store (re-raising a failed write), and trim the
@@ -152,9 +161,9 @@ class TrajectoryOutput:
 class Checkpointer:
     """Writes a crash-safe checkpoint (``warpcell.checkpoint``) of the state and the scene.
 
-    The state is copied off the device at once and stored by the process's writer after every frame
-    handed over before it (``_Writer``), so a checkpoint never names a step whose frames are not in the
-    store. ``flush`` waits for it."""
+    The state's copy off the device is queued at once (``Simulation.request_checkpoint``); the process's
+    writer stores it after every frame handed over before it (``_Writer``), so a checkpoint never names
+    a step whose frames are not in the store. ``flush`` waits for it."""
 
     checkpoints = True  # ``driver.write_checkpoints`` calls every callback that says so
 
@@ -165,7 +174,7 @@ class Checkpointer:
     def __call__(self, sim) -> None:
         meta = {"step": sim.step_count, "time": sim.time, "scene": self.scene, "warpcell_version": __version__,
                 "dtype": sim.numerics.precision}
-        self._requests.submit("checkpoint", self.directory, sim.checkpoint_arrays(), meta)
+        self._requests.submit("checkpoint", self.directory, sim.request_checkpoint(), meta)
 
     def flush(self) -> None:
         self._requests.wait()

@@ -19,6 +19,7 @@ from warpcell.monitor import diagnose_health
 from warpcell.parameters import ModelParameters, Numerics, from_mapping
 from warpcell.state import State
 from warpcell.stepper import Stepper
+from warpcell.transfer import Deferred
 
 TISSUE_FIELDS = ("phi_sum", "Qxx", "Qxy", "vx", "vy", "pressure", "sigma_xx", "sigma_xy", "sigma_yy")
 CELL_SERIES = ("x", "y", "area", "theta", "vx", "vy", "Fx", "Fy", "tau", "omega")
@@ -210,8 +211,8 @@ class Simulation:
                 if stop is not None and stop():
                     n, stopped = 0, True
             while len(checks) > (lookahead if n > 0 else 0):
-                rows, step, time = checks.pop(0)
-                diagnose_health(rows(), models, self.replica_sizes, self.numerics, step, time)
+                health, step, time = checks.pop(0)
+                diagnose_health(health.result(), models, self.replica_sizes, self.numerics, step, time)
         self._cache = {}
         return not stopped
 
@@ -246,10 +247,15 @@ class Simulation:
                 callback.flush()
 
     def checkpoint_arrays(self) -> dict[str, np.ndarray]:
-        """Everything that evolves: with the scene, enough to continue bit-for-bit (``from_patches``). Copies
-        (on the CPU device ``numpy()`` is a view the next step overwrites; a checkpoint is stored later)."""
-        if "checkpoint" not in self._cache:  # once per step: every replica of a batch slices the same copy
-            self._cache["checkpoint"] = {name: getattr(self.state, name).numpy().copy() for name in ("phi", "origin", "theta")}
+        """Everything that evolves: with the scene, enough to continue bit-for-bit (``from_patches``)."""
+        return self.request_checkpoint().result()
+
+    def request_checkpoint(self) -> Deferred:
+        """``checkpoint_arrays`` on their way off the device (``HostCopies``): copies of this step's state,
+        taken once per step (every replica of a batch slices the same copy)."""
+        if "checkpoint" not in self._cache:
+            self._cache["checkpoint"] = self.stepper.copies.copy(
+                {name: getattr(self.state, name) for name in ("phi", "origin", "theta")})
         return self._cache["checkpoint"]
 
     # -- what users read -----------------------------------------------------------------------
@@ -272,7 +278,7 @@ class Simulation:
     @property
     def velocity(self) -> np.ndarray:
         """Cell velocities v_i = F_i / xi at the current state, shape (N, 2)."""
-        d = self._diagnostics()
+        d = self.request_output().result()
         return np.stack([d["cells"]["vx"], d["cells"]["vy"]], axis=1)
 
     def cell_fields(self) -> np.ndarray:
@@ -282,31 +288,41 @@ class Simulation:
     def tissue_fields(self) -> dict[str, np.ndarray]:
         """Tissue fields (Ly, Lx) at the current state: sum(phi), Q, v, pressure and the stress sigma
         (a batch of B replicas has B Ly rows: replica b is rows b Ly ... (b+1) Ly - 1)."""
-        return dict(self._diagnostics()["fields"])
+        return dict(self.request_output().result()["fields"])
 
     def cell_series(self) -> dict[str, np.ndarray]:
         """Per-cell values (N,) at the current state: centre, area, theta, velocity, force, torques."""
-        return dict(self._diagnostics()["cells"])
+        return dict(self.request_output().result()["cells"])
 
-    def _diagnostics(self) -> dict:
-        if "diagnostics" in self._cache:
-            return self._cache["diagnostics"]
+    def request_output(self) -> Deferred:
+        """{"fields": ``tissue_fields``, "cells": ``cell_series``} of the current state, on their way off the
+        device (``HostCopies``): the output evaluation is queued now, its values arrive while the next steps
+        run. Evaluated once per step."""
+        if "output" in self._cache:
+            return self._cache["output"]
         ws = self.stepper.diagnose(self.state)
-        m = self.model
-        sums = ws.centre_sums.numpy().astype(np.float64)
-        Lx, Ly = self.state.Lx, self.state.Ly
-        cx = (np.arctan2(sums[:, 1], sums[:, 0]) * Lx / (2 * np.pi)) % Lx
-        cy = (np.arctan2(sums[:, 3], sums[:, 2]) * Ly / (2 * np.pi)) % Ly
-        force = ws.force.numpy()
         t = ws.tissue
-        sums, velocity = t.sums.numpy(), t.velocity.numpy()
-        fields = dict(phi_sum=t.sum_phi.numpy(), Qxx=sums[..., 2], Qxy=sums[..., 3], vx=velocity[..., 0], vy=velocity[..., 1],
-                      pressure=ws.pressure.numpy(), sigma_xx=ws.sxx.numpy(), sigma_xy=ws.sxy.numpy(), sigma_yy=ws.syy.numpy())
-        cells = dict(x=cx, y=cy, area=ws.area.numpy(), theta=self.state.theta.numpy(), vx=force[:, 0] / m.xi,
-                     vy=force[:, 1] / m.xi, Fx=force[:, 0], Fy=force[:, 1], tau=ws.torque.numpy(), omega=ws.omega.numpy())
-        out = {"fields": {k: np.array(v) for k, v in fields.items()}, "cells": {k: np.array(v) for k, v in cells.items()}}
-        self._cache["diagnostics"] = out
-        return out
+        raw = self.stepper.copies.copy(dict(
+            sums=t.sums, velocity=t.velocity, sum_phi=t.sum_phi, pressure=ws.pressure, sxx=ws.sxx, sxy=ws.sxy,
+            syy=ws.syy, centre_sums=ws.centre_sums, area=ws.area, force=ws.force, torque=ws.torque, omega=ws.omega,
+            theta=self.state.theta))
+        xi, Lx, Ly = self.model.xi, self.state.Lx, self.state.Ly
+
+        def assemble(h):
+            c = h["centre_sums"].astype(np.float64)
+            sums, velocity, force = h["sums"], h["velocity"], h["force"]
+            fields = dict(phi_sum=h["sum_phi"], Qxx=sums[..., 2], Qxy=sums[..., 3], vx=velocity[..., 0],
+                          vy=velocity[..., 1], pressure=h["pressure"], sigma_xx=h["sxx"], sigma_xy=h["sxy"],
+                          sigma_yy=h["syy"])
+            cells = dict(x=(np.arctan2(c[:, 1], c[:, 0]) * Lx / (2 * np.pi)) % Lx,
+                         y=(np.arctan2(c[:, 3], c[:, 2]) * Ly / (2 * np.pi)) % Ly, area=h["area"], theta=h["theta"],
+                         vx=force[:, 0] / xi, vy=force[:, 1] / xi, Fx=force[:, 0], Fy=force[:, 1], tau=h["torque"],
+                         omega=h["omega"])
+            return {part: {k: np.ascontiguousarray(v) for k, v in values.items()}
+                    for part, values in (("fields", fields), ("cells", cells))}
+
+        self._cache["output"] = raw.then(assemble)
+        return self._cache["output"]
 
 
 def _check_lattice(N: int, P: int, Lx: int, Ly: int) -> None:

@@ -20,6 +20,7 @@ import warp as wp
 from warpcell.kernels import checks, forces, patches, rates, tissue
 from warpcell.parameters import ModelParameters, Numerics
 from warpcell.state import State
+from warpcell.transfer import Deferred, HostCopies
 
 
 CUDA_CELL_BLOCK = 256  # threads per cell for the kernels that integrate over a patch
@@ -158,9 +159,7 @@ class Stepper:
         self._views = {}  # id -> (array, its flat view), see flat()
         self._graphs = {}  # (steps, parity at start) -> (CUDA graph, parity after), for self._graph_state
         self._graph_state = None
-        if device.is_cuda:
-            self._health_slots = [wp.empty((N, 5), dtype=scalar, device="cpu", pinned=True) for _ in range(2)]
-            self._health_next = 0
+        self.copies = HostCopies(device)  # health checks and output come back through its pinned buffers
 
     @property
     def block(self) -> int:
@@ -360,24 +359,11 @@ class Stepper:
 
     def health(self, state: State) -> np.ndarray:
         """Per cell: [non-finite count, min phi, max phi, max |phi| on the patch edge, sum phi^2]."""
-        return self.request_health(state)()
+        return self.request_health(state).result()
 
-    def request_health(self, state: State):
-        """Queue the health check of the current state; returns a function that waits for its rows.
-        On the GPU the rows come back through pinned memory behind an event, so the caller may queue the
-        next steps before it waits: the GPU never idles while the host reads a check. Two slots: a
-        request's rows must be read before the request after next."""
+    def request_health(self, state: State) -> Deferred:
+        """Queue the health check of the current state; its rows (``health``) arrive behind an event
+        (``HostCopies``), so the caller may queue the next steps before it waits: the GPU never idles
+        while the host reads a check."""
         self.launch_per_cell(self.cell_health, [state.phi, state.theta, self.P, self.block], [self.ws.health])
-        if not self.device.is_cuda:
-            rows = self.ws.health.numpy().copy()
-            return lambda: rows
-        slot = self._health_slots[self._health_next]
-        self._health_next = 1 - self._health_next
-        wp.copy(slot, self.ws.health)
-        event = wp.get_stream(self.device).record_event()
-
-        def rows():
-            wp.synchronize_event(event)
-            return slot.numpy().copy()
-
-        return rows
+        return self.copies.copy({"health": self.ws.health}).then(lambda h: h["health"])

@@ -127,7 +127,7 @@ def _is_array(x) -> bool:
     return isinstance(x, np.ndarray) and x.dtype.kind in "biufc"
 
 
-def _leaves(x):
+def leaves(x):
     """The leaves of ``x``: dicts, lists and tuples are walked, anything else is a leaf."""
     if isinstance(x, dict):
         x = x.values()
@@ -135,15 +135,15 @@ def _leaves(x):
         yield x
         return
     for v in x:
-        yield from _leaves(v)
+        yield from leaves(v)
 
 
-def _map(x, f):
-    """``x`` with ``f`` applied to each of its leaves (``_leaves``), its dicts, lists and tuples rebuilt."""
+def map_leaves(x, f):
+    """``x`` with ``f`` applied to each of its leaves (``leaves``), its dicts, lists and tuples rebuilt."""
     if isinstance(x, dict):
-        return {k: _map(v, f) for k, v in x.items()}
+        return {k: map_leaves(v, f) for k, v in x.items()}
     if isinstance(x, (list, tuple)):
-        return type(x)(_map(v, f) for v in x)
+        return type(x)(map_leaves(v, f) for v in x)
     return f(x)
 
 
@@ -154,7 +154,7 @@ def _aligned(nbytes: int) -> int:
 def payload_bytes(x) -> int:
     """Bytes of the numeric arrays in ``x`` (arrays, and dicts, lists and tuples of them), as laid out in
     the shared buffer."""
-    return sum(_aligned(v.nbytes) for v in _leaves(x) if _is_array(v))
+    return sum(_aligned(v.nbytes) for v in leaves(x) if _is_array(v))
 
 
 def _pack(x, buffer, offset: list):
@@ -168,7 +168,7 @@ def _pack(x, buffer, offset: list):
         offset[0] += _aligned(a.nbytes)
         return placed
 
-    return _map(x, place)
+    return map_leaves(x, place)
 
 
 def _unpack(x, buffer):
@@ -179,7 +179,7 @@ def _unpack(x, buffer):
         count = int(np.prod(v.shape, dtype=np.int64))
         return np.frombuffer(buffer, np.dtype(v.dtype), count, v.offset).reshape(v.shape)
 
-    return _map(x, view)
+    return map_leaves(x, view)
 
 
 def _exit_with(parent: int) -> None:
