@@ -118,8 +118,8 @@ def test_requests_run_ahead_of_the_writer_by_at_most_its_byte_budget(tmp_path, m
     monkeypatch.setattr(output._Writer, "BUDGET", 1)  # every frame is over it: one request in flight at most
     submit, ahead = output._Writer.submit, []
 
-    def counting_submit(self, *args):
-        future = submit(self, *args)
+    def counting_submit(self, *args, **kw):
+        future = submit(self, *args, **kw)
         ahead.append(sum(not f.done() for f, _ in self._queued))
         return future
 
@@ -152,7 +152,7 @@ def test_a_checkpoint_waits_for_the_frames_before_it_and_is_skipped_after_a_fail
     monkeypatch.setattr(_FakeProcess, "log", [])
     writer = output._Writer()
     frames = [writer.submit("append", "t", float(k), k, {}, {}) for k in (10, 20)]
-    first = writer.submit("checkpoint", "ck", {}, {"step": 20})
+    first = writer.submit("checkpoint", "ck", {}, {"step": 20}, follows="t")
     first.result()
     assert all(f.done() for f in frames)
     (_, _, _, end20), = [e for e in _FakeProcess.log if e[:2] == ("append", 20)]
@@ -160,7 +160,8 @@ def test_a_checkpoint_waits_for_the_frames_before_it_and_is_skipped_after_a_fail
     assert start >= end20  # the checkpoint began after the last frame before it was stored
     writer.submit("append", "t", 30.0, 30, {}, {})
     with pytest.raises(RuntimeError, match="not checkpointed: an earlier frame write failed"):
-        writer.submit("checkpoint", "ck", {}, {"step": 30}).result()
+        writer.submit("checkpoint", "ck", {}, {"step": 30}, follows="t").result()
+    writer.submit("checkpoint", "other", {}, {"step": 30}, follows="u").result()  # another run's store is not stopped
     writer.close()
 
 

@@ -44,7 +44,7 @@ def build_simulation(scene: dict, device: str | None = None) -> Simulation:
 
 def attach_outputs(sim: Simulation, scene: dict, writer: TrajectoryWriter, store: str, progress: bool) -> None:
     sim.add_callback(TrajectoryOutput(writer), steps_of(scene, scene["output"]["frame_every"], "output.frame_every"))
-    sim.add_callback(Checkpointer(os.path.join(store, "checkpoints"), scene),
+    sim.add_callback(Checkpointer(os.path.join(store, "checkpoints"), scene, follows=writer.path),
                      steps_of(scene, scene["output"]["checkpoint_every"], "output.checkpoint_every"))
     if progress:
         total, every = steps_of(scene, scene["run"]["t_run"], "run.t_run"), scene["output"]["check_every"]

@@ -114,7 +114,8 @@ def start_batch(scenes: list[dict], stores: list[str], *, device: str | None = N
     writers = [TrajectoryWriter.create(store, lattice["Lx"], lattice["Ly"], cells["N"], {"scene": s},
                                        dtype=s["numerics"]["precision"]) for s, store in zip(scenes, stores)]
     frames = EachReplica([TrajectoryOutput(w) for w in writers], views)
-    checkpoints = EachReplica([Checkpointer(os.path.join(store, "checkpoints"), s) for s, store in zip(scenes, stores)], views)
+    checkpoints = EachReplica([Checkpointer(os.path.join(store, "checkpoints"), s, follows=w.path)
+                               for s, store, w in zip(scenes, stores, writers)], views)
     frames(batch)
     checkpoints(batch)  # after frame 0 of every store: the writer stores requests in order
     frames.flush()

@@ -36,7 +36,9 @@ class _Writer:
     """The process's writer: one lane for the trajectories' requests, one for checkpoints, so that the
     two stores' work overlaps. A checkpoint is written only after every trajectory request handed over
     before it has been stored (a checkpoint never names a step whose frames are missing), and not at
-    all if one of them failed. One writer serves every output of the process (e.g. 100 replicas).
+    all if a request for the trajectory it ``follows`` has failed (a frame of that run is missing;
+    another run's failure does not stop it). One writer serves every output of the process (e.g. 100
+    replicas).
 
     Requests may run ahead of the children by up to ``BUDGET`` bytes of data in all (at least one
     request): a slow store (a checkpoint's fsyncs) then delays the writer, not the stepping, as long as
@@ -47,29 +49,40 @@ class _Writer:
     def __init__(self):
         self.frames, self.checkpoints = _Lane("frames"), _Lane("checkpoints")
         self._last_frames: Future | None = None  # the trajectory lane's newest request
+        self._failed: dict[str, BaseException] = {}  # trajectory path -> its first failed request's error
         self._queued: list[tuple[Future, int]] = []  # unanswered requests and their bytes, oldest first
 
-    def submit(self, op: str, path: str, *args) -> Future:
+    def submit(self, op: str, path: str, *args, follows: str | None = None) -> Future:
+        """Hand a request over; a checkpoint names the trajectory it ``follows`` (None: none)."""
         if op == "checkpoint":
-            future = self.checkpoints.thread.submit(_after, self._last_frames, self.checkpoints.call, op, path, *args)
+            future = self.checkpoints.thread.submit(self._checkpoint, self._last_frames, follows, op, path, *args)
         else:
-            future = self._last_frames = self.frames.thread.submit(self.frames.call, op, path, *args)
+            future = self._last_frames = self.frames.thread.submit(self._frames, op, path, *args)
         size = payload_bytes(args) + sum(v.nbytes for v in leaves(args) if isinstance(v, Deferred))
         self._queued = [(f, n) for f, n in self._queued if not f.done()] + [(future, size)]
         while len(self._queued) > 1 and sum(n for _, n in self._queued) > self.BUDGET:
             wait([self._queued.pop(0)[0]])  # its result (or error) goes to the callback that made it
         return future
 
+    def _frames(self, op: str, path: str, *args):
+        try:
+            return self.frames.call(op, path, *args)
+        except BaseException as e:
+            self._failed.setdefault(path, e)  # before the request's future is done
+            raise
+
+    def _checkpoint(self, earlier: Future | None, follows: str | None, *request):
+        """Store a checkpoint once the trajectory request before it (and so every one) is done, unless one
+        for ``follows`` failed."""
+        if earlier is not None:
+            wait([earlier])
+        if follows in self._failed:
+            raise RuntimeError(f"not checkpointed: an earlier frame write failed ({self._failed[follows]})")
+        return self.checkpoints.call(*request)
+
     def close(self) -> None:
         self.frames.close()
         self.checkpoints.close()
-
-
-def _after(earlier: Future | None, call, *args):
-    """``call(*args)`` once ``earlier`` is done, unless it failed."""
-    if earlier is not None and earlier.exception() is not None:
-        raise RuntimeError(f"not checkpointed: an earlier frame write failed ({earlier.exception()})")
-    return call(*args)
 
 
 _WRITER: _Writer | None = None
@@ -110,8 +123,8 @@ class _Requests:
         self.writer = _writer()
         self.pending: list[Future] = []
 
-    def submit(self, op: str, path: str, *args) -> None:
-        self.pending.append(self.writer.submit(op, path, *args))
+    def submit(self, op: str, path: str, *args, follows: str | None = None) -> None:
+        self.pending.append(self.writer.submit(op, path, *args, follows=follows))
         while self.pending and self.pending[0].done():
             self.pending.pop(0).result()
 
@@ -163,18 +176,19 @@ class Checkpointer:
 
     The state's copy off the device is queued at once (``Simulation.request_checkpoint``); the process's
     writer stores it after every frame handed over before it (``_Writer``), so a checkpoint never names
-    a step whose frames are not in the store. ``flush`` waits for it."""
+    a step whose frames are not in the store, and skips it once a frame of the trajectory at ``follows``
+    (the run's store) has failed. ``flush`` waits for it."""
 
     checkpoints = True  # ``driver.write_checkpoints`` calls every callback that says so
 
-    def __init__(self, directory: str, scene: dict):
-        self.directory, self.scene = directory, scene
+    def __init__(self, directory: str, scene: dict, follows: str | None = None):
+        self.directory, self.scene, self.follows = directory, scene, follows
         self._requests = _Requests()
 
     def __call__(self, sim) -> None:
         meta = {"step": sim.step_count, "time": sim.time, "scene": self.scene, "warpcell_version": __version__,
                 "dtype": sim.numerics.precision}
-        self._requests.submit("checkpoint", self.directory, sim.request_checkpoint(), meta)
+        self._requests.submit("checkpoint", self.directory, sim.request_checkpoint(), meta, follows=self.follows)
 
     def flush(self) -> None:
         self._requests.wait()

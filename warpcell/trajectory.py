@@ -16,9 +16,9 @@ Per-cell arrays carry the prefix ``cell_`` (``x``, ``y``, ``vx``, ``vy`` would c
 lattice dimensions and fields). ``xarray.open_zarr(STORE, consolidated=False)`` opens the whole
 store as one dataset with dims ``time, y, x, cell``.
 
-Crash safety: each append writes the frame's chunk of every time-dimensioned array (zarr writes
-each file to a temporary name and renames it; the arrays grow ``GROW_FRAMES`` frames at a time), and
-only then sets ``frames_complete``. Frames at index >= ``frames_complete`` are incomplete (NaN fill):
+Crash safety: each append writes the frame's chunk of every time-dimensioned array (each file is
+written to a temporary name and renamed, by ``warpcell.chunk_files`` or, for other codecs, by zarr;
+the arrays grow ``GROW_FRAMES`` frames at a time), and only then sets ``frames_complete``. Frames at index >= ``frames_complete`` are incomplete (NaN fill):
 readers ignore them; :meth:`TrajectoryWriter.trim` (called before every checkpoint and at the end of
 a run) and :meth:`TrajectoryWriter.open` remove them.
 
@@ -36,6 +36,7 @@ import numpy as np
 from zarr.core.sync import sync
 
 from . import __version__
+from .chunk_files import FrameChunks, writable_directly
 from .errors import StoreError
 
 __all__ = [
@@ -59,18 +60,10 @@ _RESERVED = {"format", "format_version", "warpcell_version", "Lx", "Ly", "N", "d
 _CKE = {"name": "default", "configuration": {"separator": "/"}}
 
 
-async def _write_frame(arrays_and_values, i: int, grow: int | None) -> None:
-    """Write frame i of every time-dimensioned array (first growing each to ``grow`` frames, if given),
-    all at once on zarr's event loop: one round trip per frame instead of two per array, and the
-    arrays' chunks are compressed and stored concurrently."""
-
-    async def one(a, value):
-        aa = a.async_array
-        if grow is not None:
-            await aa.resize((grow, *aa.shape[1:]))
-        await aa.setitem(i, value)
-
-    await asyncio.gather(*(one(a, v) for a, v in arrays_and_values))
+async def _write_frame(arrays_and_values, i: int) -> None:
+    """Write frame i of every array given, all at once on zarr's event loop (for arrays that
+    ``FrameChunks`` cannot write directly)."""
+    await asyncio.gather(*(a.async_array.setitem(i, value) for a, value in arrays_and_values))
 
 
 async def _resize_all(arrays, frames: int) -> None:
@@ -190,6 +183,8 @@ class TrajectoryWriter:
         self._capacity = int(arrays["step"].shape[0])  # frames the arrays are grown to (>= frames_complete)
         self._last_step = int(arrays["step"][self._fc - 1]) if self._fc else None
         self._closed = False
+        direct = {name: a for name, a in arrays.items() if writable_directly(a)}
+        self._chunks = FrameChunks(path, direct) if direct else None
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -336,9 +331,15 @@ class TrajectoryWriter:
         data["time"] = np.array(time, dtype=np.float64)
         data["step"] = np.array(step, dtype=np.int64)
         i = self._fc
-        grow = i + self.GROW_FRAMES if i >= self._capacity else None
-        sync(_write_frame([(self._arrays[name], v) for name, v in data.items()], i, grow))
-        self._capacity = grow or self._capacity
+        if i >= self._capacity:
+            sync(_resize_all(list(self._arrays.values()), i + self.GROW_FRAMES))
+            self._capacity = i + self.GROW_FRAMES
+        direct = self._chunks.dtypes if self._chunks else {}
+        if direct:
+            self._chunks.write(i, {name: v for name, v in data.items() if name in direct})
+        rest = [(self._arrays[name], v) for name, v in data.items() if name not in direct]
+        if rest:
+            sync(_write_frame(rest, i))
         if self._fsync:
             for name, a in self._arrays.items():
                 if name in data:
@@ -364,6 +365,8 @@ class TrajectoryWriter:
     def close(self) -> None:
         if not self._closed:
             self.trim()
+            if self._chunks is not None:
+                self._chunks.close()
         self._closed = True
 
     def __enter__(self) -> "TrajectoryWriter":

@@ -1,0 +1,85 @@
+"""A trajectory frame written as zarr v3 chunk files directly: each array's chunk is compressed and
+stored on a thread of its own, with none of zarr's per-array Python machinery.
+
+A paper-scene frame is 21 arrays (nine 400^2 fields, ten per-cell series, time, step). Through
+zarr's ``setitem`` it took the writer 25-34 ms on an H100 host, more than the 28 ms the GPU needs
+for the 250 steps between two frames, so the paper run was bound by its output; about half of that
+was zarr's coroutines and buffers per array, the rest Zstd and the file writes, one after another.
+Here the same bytes go into the same files (a frame's chunk of each time-dimensioned array: the
+``bytes`` codec, little-endian, then Zstd level 1 with checksum, as ``TrajectoryWriter.create``
+declares them), written to a temporary name and renamed as zarr's ``LocalStore`` does. Arrays whose
+metadata declares anything else (a store from another writer) are written through zarr.
+"""
+
+from __future__ import annotations
+
+import os
+import uuid
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+
+CODECS = [{"name": "bytes", "configuration": {"endian": "little"}},
+          {"name": "zstd", "configuration": {"level": 1, "checksum": True}}]
+
+
+def writable_directly(array) -> bool:
+    """Whether frame i of ``array`` is exactly one chunk file ``c/i/0...`` in the codecs above."""
+    m = array.metadata
+    try:
+        return ([c.to_dict() for c in m.codecs] == CODECS
+                and m.chunk_key_encoding.to_dict() == {"name": "default", "configuration": {"separator": "/"}}
+                and tuple(m.chunk_grid.chunk_shape) == (1, *array.shape[1:])
+                and array.dtype.byteorder in "<=|")
+    except AttributeError:  # another metadata version or chunk grid
+        return False
+
+
+class FrameChunks:
+    """Writes frame i of a set of arrays (``writable_directly``) under the store at ``root``."""
+
+    def __init__(self, root: str, arrays: dict, threads: int | None = None):
+        import numcodecs
+
+        self.root = root
+        self.dtypes = {name: a.dtype.newbyteorder("<") for name, a in arrays.items()}
+        self.ndims = {name: a.ndim for name, a in arrays.items()}
+        zstd = CODECS[1]["configuration"]
+        self._codec = numcodecs.Zstd(level=zstd["level"], checksum=zstd["checksum"])
+        self._threads = threads or min(8, os.cpu_count() or 1)
+        self._pool: ThreadPoolExecutor | None = None  # started by the first write (a parent that only creates
+        # the store and hands it to a writer process never starts one)
+
+    def chunk_path(self, name: str, i: int) -> str:
+        return os.path.join(self.root, name, "c", str(i), *["0"] * (self.ndims[name] - 1))
+
+    def write(self, i: int, values: dict[str, np.ndarray]) -> None:
+        """Store every array's frame i (each value shaped like one frame), all at once; re-raises the
+        first failure after every write has ended."""
+        if self._pool is None:
+            self._pool = ThreadPoolExecutor(self._threads, thread_name_prefix="warpcell-chunks")
+        futures = [self._pool.submit(self._write_one, name, i, v) for name, v in values.items()]
+        errors = [f.exception() for f in futures]
+        for e in errors:
+            if e is not None:
+                raise e
+
+    def _write_one(self, name: str, i: int, value: np.ndarray) -> None:
+        data = np.ascontiguousarray(value, dtype=self.dtypes[name])
+        encoded = self._codec.encode(data.reshape(-1))
+        path = self.chunk_path(name, i)
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        tmp = f"{path}.{uuid.uuid4().hex}.partial"  # as zarr's atomic write: a reader sees all or nothing
+        try:
+            with open(tmp, "wb") as f:
+                f.write(encoded)
+            os.replace(tmp, path)
+        except BaseException:
+            if os.path.exists(tmp):
+                os.remove(tmp)
+            raise
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True)
+            self._pool = None
