@@ -9,11 +9,12 @@ import warp as wp
 
 from . import free_energy, scatter, stencil
 from .stencil import cell_and_lane, lattice_index, next_node, patch_node, walk
-from .terms import Terms, module_options
+from .terms import Terms, launch_bounds, module_options
 
 
 @functools.cache
-def build(scalar, terms: Terms, nine_point: bool, P: int, block: int, deterministic_records: int = 0):
+def build(scalar, terms: Terms, nine_point: bool, P: int, block: int, deterministic_records: int = 0,
+          min_blocks: int = 0):
     nodes, dr, dc = walk(P, block)
     neighbourhood, _, gradient = stencil.build(scalar, nine_point)
     _, pressure = free_energy.build(scalar, terms)
@@ -22,7 +23,8 @@ def build(scalar, terms: Terms, nine_point: bool, P: int, block: int, determinis
     vec3 = wp.types.vector(length=3, dtype=scalar)
     vec4 = wp.types.vector(length=4, dtype=scalar)
 
-    @wp.kernel(module="unique", module_options=module_options(deterministic_records))
+    @wp.kernel(module="unique", module_options=module_options(deterministic_records),
+               launch_bounds=launch_bounds(block, min_blocks))
     def force_and_torque(
         phi: wp.array(dtype=scalar),
         theta: wp.array(dtype=scalar),

@@ -22,7 +22,7 @@ import warp as wp
 
 from . import free_energy, patches, stencil, tissue
 from .stencil import cell_and_lane, lattice_index, next_node, patch_node, walk
-from .terms import Terms, module_options
+from .terms import Terms, launch_bounds, module_options
 
 
 class Update(Enum):
@@ -49,7 +49,8 @@ class Update(Enum):
 
 
 @functools.cache
-def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P: int, block: int, records: int = 0):
+def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P: int, block: int, records: int = 0,
+          min_blocks: int = 0):
     """The fused rate-and-update kernel of one term set and update. ``clear``: the kernel keeps the lattice
     sums' buffers (zeroes the third set; an update that writes a state also scatters that state's sums,
     ``Update.fills``); without it, it touches no lattice sums (output evaluations, RATE only).
@@ -67,7 +68,7 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
     vec4 = wp.types.vector(length=4, dtype=scalar)
     vec2 = wp.types.vector(length=2, dtype=scalar)
 
-    @wp.kernel(module="unique", module_options=module_options(records))
+    @wp.kernel(module="unique", module_options=module_options(records), launch_bounds=launch_bounds(block, min_blocks))
     def rate_update(
         phi: wp.array(dtype=scalar),
         origin: wp.array2d(dtype=wp.int32),

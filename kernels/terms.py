@@ -48,3 +48,10 @@ def module_options(records: int = 0) -> dict:
     if records <= 0:
         return {"enable_backward": False, "deterministic": wp.DeterministicMode.NOT_GUARANTEED}
     return {"enable_backward": False, "deterministic": wp.DeterministicMode.RUN_TO_RUN, "deterministic_max_records": records}
+
+
+def launch_bounds(block: int, min_blocks: int):
+    """CUDA ``__launch_bounds__`` of a patch kernel: ``block`` threads, and at least ``min_blocks`` blocks
+    resident per SM (the compiler then caps the registers at 64K / (block min_blocks)); None with
+    ``min_blocks = 0``, which leaves the registers to the compiler."""
+    return (block, min_blocks) if min_blocks > 0 else None

@@ -21,7 +21,7 @@ import warp as wp
 
 from . import free_energy, scatter
 from .stencil import cell_and_lane, lattice_index, next_node, patch_node, walk
-from .terms import Terms, module_options
+from .terms import Terms, launch_bounds, module_options
 
 
 @functools.cache
@@ -60,7 +60,7 @@ def build_add_node(scalar, terms: Terms, deterministic: bool):
 
 
 @functools.cache
-def build(scalar, terms: Terms, P: int, block: int, deterministic_records: int = 0):
+def build(scalar, terms: Terms, P: int, block: int, deterministic_records: int = 0, min_blocks: int = 0):
     options = module_options(deterministic_records)
     nodes, dr, dc = walk(P, block)
     clear_sums = build_clear(scalar, terms)
@@ -69,7 +69,7 @@ def build(scalar, terms: Terms, P: int, block: int, deterministic_records: int =
     vec4 = wp.types.vector(length=4, dtype=scalar)
     vec2 = wp.types.vector(length=2, dtype=scalar)
 
-    @wp.kernel(module="unique", module_options=options)
+    @wp.kernel(module="unique", module_options=options, launch_bounds=launch_bounds(block, min_blocks))
     def tissue_sums(
         phi: wp.array(dtype=scalar),
         theta: wp.array(dtype=scalar),

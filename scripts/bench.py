@@ -69,13 +69,14 @@ def kernel_profile(sim, steps: int = 5) -> None:
 
 def bench(n_cells: int, device: str, steps: int, precision: str, integrator: str, block: int | None = None,
           deterministic: bool = False, profile: bool = False, max_seconds: float = 10.0, patch: int | None = None,
-          sync_every: int = 10):
+          sync_every: int = 10, min_blocks: int = 0):
     L = int(round(400 * math.sqrt(n_cells / 896)))
     params = {**PAPER, "precision": precision, "integrator": integrator, "deterministic": deterministic}
     if patch is not None:
         params["patch"] = patch
     init = "random" if n_cells <= RANDOM_MAX else "triangular"  # random placement is O(N^2)
     warpcell.stepper.CUDA_CELL_BLOCK = block or DEFAULT_BLOCK  # the kernels are compiled for the block width
+    warpcell.stepper.CUDA_MIN_BLOCKS = min_blocks  # and their launch bounds
     sim = warpcell.Simulation.seeded(n_cells, L, L, params, init=init, seed=1, device=device)
     sim.relax(1.0)  # compiles the passive kernels and smooths the sharp discs
     sim.step(sim.numerics.check_every)  # compiles the active kernels, records the CUDA graph
@@ -96,7 +97,7 @@ def bench(n_cells: int, device: str, steps: int, precision: str, integrator: str
     sps = steps / elapsed
     nbytes = min_bytes_per_step(n_cells, P, L, 4 if precision == "float32" else 8, evals)
     return dict(cells=n_cells, L=L, P=P, init=init, device=str(sim.device), precision=precision, integrator=integrator,
-                block=sim.stepper.block, deterministic=deterministic,
+                block=sim.stepper.block, min_blocks=min_blocks, deterministic=deterministic,
                 steps=steps, seconds=elapsed, steps_per_s=sps, evals_per_s=sps * evals,
                 node_evals_per_s=sps * evals * n_cells * P * P, min_GB_per_step=nbytes / 1e9,
                 achieved_GBps=nbytes * sps / 1e9, time_units_per_s=sps * sim.numerics.dt)
@@ -139,6 +140,8 @@ def main(argv=None):
     ap.add_argument("--sync-every", type=int, default=10,
                     help="steps between host syncs of the timing loop (10: the rows in docs/BENCHMARKS.md; a run "
                          "syncs only at its callbacks, so e.g. 250 measures a run's pipelined rate)")
+    ap.add_argument("--min-blocks", type=int, nargs="+", default=[0],
+                    help="blocks per SM the stepping kernels are compiled to fit (CUDA __launch_bounds__; 0: none)")
     ap.add_argument("--block", type=int, nargs="+", default=[None],
                     help="threads per cell (default: 1 on CPU, warpcell.stepper.CUDA_CELL_BLOCK on CUDA)")
     args = ap.parse_args(argv)
@@ -149,12 +152,12 @@ def main(argv=None):
     modes = args.block
     determinism = {"off": [False], "on": [True], "both": [False, True]}[args.deterministic]
     for n in args.cells:
-        for mode, det in [(m, d) for m in modes for d in determinism]:
+        for mode, det, mb in [(m, d, b) for m in modes for d in determinism for b in args.min_blocks]:
             r = bench(n, args.device, args.steps, args.precision, args.integrator, mode, det, args.profile, args.max_seconds,
-                      args.patch, args.sync_every)
+                      args.patch, args.sync_every, mb)
             r["roofline_fraction"] = r["achieved_GBps"] * 1e9 / bw
             rows.append(r)
-            print(f"N={r['cells']:>8} L={r['L']:>6} P={r['P']} block={r['block']} det={int(r['deterministic'])} steps/s={r['steps_per_s']:10.1f} "
+            print(f"N={r['cells']:>8} L={r['L']:>6} P={r['P']} block={r['block']} min-blocks={r['min_blocks']} det={int(r['deterministic'])} steps/s={r['steps_per_s']:10.1f} "
                   f"node-evals/s={r['node_evals_per_s']:.3e} GB/s={r['achieved_GBps']:8.1f} "
                   f"({100 * r['roofline_fraction']:.1f}% of copy) time-units/s={r['time_units_per_s']:.1f}", flush=True)
     if args.replicas:

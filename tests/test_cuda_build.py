@@ -49,3 +49,14 @@ def test_float32_lattice_sums_use_one_vector_reduction_per_node(tmp_path):
         where = tmp_path / "c" / str(id(other))
         for kernel in [other.tissue_sums] + [other.rate_update[u] for u in fills]:
             assert "red.global.add.v4" not in _ptx(kernel, where / kernel.key), kernel.key
+
+
+def test_launch_bounds_reach_the_stepping_kernels(tmp_path):
+    """``stepper.CUDA_MIN_BLOCKS``: the stepping kernels carry __launch_bounds__(block, min_blocks) (PTX
+    .maxntid / .minnctapersm); 0 leaves them unbounded."""
+    bounded = _Kernels(wp.float32, Terms(), False, 0, P, CUDA_CELL_BLOCK, min_blocks=7)
+    for kernel in (bounded.tissue_sums, bounded.force_and_torque, *bounded.rate_update.values()):
+        ptx = _ptx(kernel, tmp_path / "b" / kernel.key)
+        assert f".maxntid {CUDA_CELL_BLOCK}" in ptx and ".minnctapersm 7" in ptx, kernel.key
+    free = _Kernels(wp.float32, Terms(), False, 0, P, CUDA_CELL_BLOCK)
+    assert ".minnctapersm" not in _ptx(free.force_and_torque, tmp_path / "f")

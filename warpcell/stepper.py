@@ -24,6 +24,7 @@ from warpcell.transfer import Deferred, HostCopies
 
 
 CUDA_CELL_BLOCK = 256  # threads per cell for the kernels that integrate over a patch
+CUDA_MIN_BLOCKS = 0  # blocks per SM the stepping kernels must fit (kernels/terms.py launch_bounds); 0: no bound
 GRAPH_STEPS = 10  # steps recorded in one CUDA graph: one graph launch per 10 steps, not per step
 
 
@@ -51,13 +52,15 @@ class _Kernels:
     """One specialised build of every stage of an evaluation for a term set, stencil, scalar type, patch side
     P and block width (compile-time constants: the patch walk's trip counts, strides and bounds fold away)."""
 
-    def __init__(self, scalar, terms, nine_point: bool, records: int, P: int, block: int, clear: bool = True):
+    def __init__(self, scalar, terms, nine_point: bool, records: int, P: int, block: int, clear: bool = True,
+                 min_blocks: int = 0):
         self.terms, self.clears = terms, clear
-        self.clear_tissue, self.tissue_sums, self.tissue_stress = tissue.build(scalar, terms, P, block, records)
-        self.force_and_torque = forces.build(scalar, terms, nine_point, P, block, records)
+        self.clear_tissue, self.tissue_sums, self.tissue_stress = tissue.build(scalar, terms, P, block, records, min_blocks)
+        self.force_and_torque = forces.build(scalar, terms, nine_point, P, block, records, min_blocks)
         # a build that leaves the lattice sums alone (output) only evaluates rates: no state update
         updates = rates.Update if clear else [rates.Update.RATE]
-        self.rate_update = {u: rates.build(scalar, terms, nine_point, u, clear, P, block, records) for u in updates}
+        self.rate_update = {u: rates.build(scalar, terms, nine_point, u, clear, P, block, records, min_blocks)
+                            for u in updates}
 
     def all(self):
         return [v for v in vars(self).values() if isinstance(v, wp.Kernel)] + list(self.rate_update.values())
@@ -141,7 +144,8 @@ class Stepper:
         self._block = 1 if device.is_cpu else CUDA_CELL_BLOCK
         # deterministic mode: each lane of a cell's block makes ceil(P^2 / block) atomic adds per lattice field
         records = -(-P * P // self.block) + 1 if numerics.deterministic else 0
-        self.kernels = _Kernels(scalar, model.terms(), nine, records, P, self.block)
+        min_blocks = 0 if device.is_cpu else CUDA_MIN_BLOCKS
+        self.kernels = _Kernels(scalar, model.terms(), nine, records, P, self.block, min_blocks=min_blocks)
         # output evaluations leave the lattice sums in place for the caller to read
         self.diagnostic_kernels = _Kernels(scalar, model.terms(diagnostics=True), nine, records, P, self.block,
                                            clear=False)
