@@ -202,3 +202,29 @@ def test_info_and_scenes(straight):
     assert r.returncode == 0 and "frames     11 complete" in r.stdout
     r = cli("scenes")
     assert r.returncode == 0 and "paper" in r.stdout and "bend" in r.stdout
+
+
+def test_a_new_run_leaves_zarr_to_the_writer_processes(tmp_path):
+    """The simulation's process of ``warpcell run`` never imports zarr (0.9 s of start-up on the GPU host):
+    the writer's children create the store and store every frame and checkpoint; the store is complete."""
+    store = tmp_path / "run.zarr"
+    code = ("import sys; sys.path.insert(0, 'tests'); from test_driver import small_scene; from warpcell import driver;"
+            f"scene = small_scene(); sim = driver.start(scene, {str(store)!r}); assert driver.run_to_end(sim, scene);"
+            "assert 'zarr' not in sys.modules, 'imported zarr'")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=os.path.dirname(os.path.dirname(__file__)))
+    assert done.returncode == 0, done.stderr[-2000:]
+    scene = small_scene()
+    frames = driver.steps_of(scene, scene["run"]["t_run"], "") // driver.steps_of(scene, scene["output"]["frame_every"], "")
+    assert len(open_trajectory(str(store), verify=True)) == frames + 1
+    arrays, meta = final_state(str(store))
+    assert meta["step"] == driver.steps_of(scene, scene["run"]["t_run"], "")
+
+
+def test_a_store_the_writer_cannot_create_fails_start_with_its_own_error(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    with pytest.raises(OSError):
+        driver.start(small_scene(), str(blocker / "run.zarr"))  # a file where the store's parent should be
+    done = cli("run", "bend", "--out", str(blocker / "run.zarr"))
+    lines = [l for l in done.stderr.splitlines() if l.startswith("warpcell:")]
+    assert done.returncode == 2 and len(lines) == 1 and "Not a directory" in lines[0] and "Traceback" not in done.stderr

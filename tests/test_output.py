@@ -25,7 +25,7 @@ from warpcell.trajectory import TrajectoryWriter, open_trajectory
 def test_the_store_equals_a_synchronous_run(tmp_path, monkeypatch):
     scene = small_scene()
     sync = str(tmp_path / "sync.zarr")
-    monkeypatch.setattr(output.TrajectoryOutput.__init__, "__defaults__", (False,))  # synchronous writes
+    monkeypatch.setitem(output.TrajectoryOutput.create.__func__.__kwdefaults__, "background", False)  # in-process writes
     sim = driver.start(scene, sync)
     assert driver.run_to_end(sim, scene)
     monkeypatch.undo()

@@ -210,6 +210,9 @@ def main(argv=None) -> int:
     except WarpcellError as e:
         print(f"warpcell: {e}", file=sys.stderr)
         return EXIT_INPUT
+    except OSError as e:  # a store that cannot be made or written (a path, permissions, a full disk)
+        print(f"warpcell: {e}", file=sys.stderr)
+        return EXIT_INPUT
 
 
 if __name__ == "__main__":

@@ -42,9 +42,9 @@ def build_simulation(scene: dict, device: str | None = None) -> Simulation:
     return sim
 
 
-def attach_outputs(sim: Simulation, scene: dict, writer: TrajectoryWriter, store: str, progress: bool) -> None:
-    sim.add_callback(TrajectoryOutput(writer), steps_of(scene, scene["output"]["frame_every"], "output.frame_every"))
-    sim.add_callback(Checkpointer(os.path.join(store, "checkpoints"), scene, follows=writer.path),
+def attach_outputs(sim: Simulation, scene: dict, frames: TrajectoryOutput, store: str, progress: bool) -> None:
+    sim.add_callback(frames, steps_of(scene, scene["output"]["frame_every"], "output.frame_every"))
+    sim.add_callback(Checkpointer(os.path.join(store, "checkpoints"), scene, follows=frames.path),
                      steps_of(scene, scene["output"]["checkpoint_every"], "output.checkpoint_every"))
     if progress:
         total, every = steps_of(scene, scene["run"]["t_run"], "run.t_run"), scene["output"]["check_every"]
@@ -59,14 +59,15 @@ def start(scene: dict, store: str, *, device: str | None = None, overwrite: bool
         raise StoreError(f"{store}: exists; use 'warpcell resume {store}' to continue it, or --overwrite to replace it")
     start_writer()  # its processes start up while the cells are seeded and relaxed
     sim = build_simulation(scene, device)
-    writer = TrajectoryWriter.create(store, sim.state.Lx, sim.state.Ly, sim.n_cells,
-                                     {"scene": scene},
+    # the writer's child creates the store (this process never imports zarr) and stores frame 0
+    frames = TrajectoryOutput.create(store, sim.state.Lx, sim.state.Ly, sim.n_cells, {"scene": scene},
                                      dtype=scene["numerics"]["precision"], overwrite=overwrite)
-    TrajectoryOutput(writer, background=False)(sim)
-    first = Checkpointer(os.path.join(store, "checkpoints"), scene)
+    frames(sim)
+    frames.flush()  # a store that cannot be made or written fails here, with its own error
+    first = Checkpointer(os.path.join(store, "checkpoints"), scene, follows=store)
     first(sim)
     first.flush()  # a run killed from here on resumes
-    attach_outputs(sim, scene, writer, store, progress)
+    attach_outputs(sim, scene, frames, store, progress)
     return sim
 
 
@@ -84,8 +85,8 @@ def resume(store: str, *, device: str | None = None, fallback: bool = False, pro
     sim = Simulation.from_patches(arrays["phi"], arrays["origin"], arrays["theta"], model, numerics,
                                   scene["lattice"]["Lx"], scene["lattice"]["Ly"],
                                   device=_device(device or scene["run"]["device"]), step=meta["step"], time=meta["time"])
-    writer = TrajectoryWriter.open(store, truncate_after_step=meta["step"])
-    attach_outputs(sim, scene, writer, store, progress)
+    frames = TrajectoryOutput(TrajectoryWriter.open(store, truncate_after_step=meta["step"]))
+    attach_outputs(sim, scene, frames, store, progress)
     return sim, scene
 
 

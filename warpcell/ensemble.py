@@ -12,7 +12,6 @@ import numpy as np
 
 from warpcell.errors import ParameterError
 from warpcell.output import Checkpointer, TrajectoryOutput, start_writer
-from warpcell.trajectory import TrajectoryWriter
 from warpcell.transfer import Deferred
 
 if TYPE_CHECKING:
@@ -111,14 +110,15 @@ def start_batch(scenes: list[dict], stores: list[str], *, device: str | None = N
     batch = Simulation.batch(sims)
     batch.relax(first["run"]["t_relax"])
     views = [ReplicaView(batch, b) for b in range(len(scenes))]
-    writers = [TrajectoryWriter.create(store, lattice["Lx"], lattice["Ly"], cells["N"], {"scene": s},
-                                       dtype=s["numerics"]["precision"]) for s, store in zip(scenes, stores)]
-    frames = EachReplica([TrajectoryOutput(w) for w in writers], views)
-    checkpoints = EachReplica([Checkpointer(os.path.join(store, "checkpoints"), s, follows=w.path)
-                               for s, store, w in zip(scenes, stores, writers)], views)
+    # the writer's child creates the stores (this process never imports zarr)
+    frames = EachReplica([TrajectoryOutput.create(store, lattice["Lx"], lattice["Ly"], cells["N"], {"scene": s},
+                                                  dtype=s["numerics"]["precision"]) for s, store in zip(scenes, stores)],
+                         views)
+    checkpoints = EachReplica([Checkpointer(os.path.join(store, "checkpoints"), s, follows=store)
+                               for s, store in zip(scenes, stores)], views)
     frames(batch)
-    checkpoints(batch)  # after frame 0 of every store: the writer stores requests in order
-    frames.flush()
+    frames.flush()  # a store that cannot be made or written fails here, with its own error
+    checkpoints(batch)
     checkpoints.flush()
     batch.add_callback(frames, steps_of(first, first["output"]["frame_every"], "output.frame_every"))
     batch.add_callback(checkpoints, steps_of(first, first["output"]["checkpoint_every"], "output.checkpoint_every"))

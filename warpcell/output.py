@@ -139,16 +139,31 @@ class TrajectoryOutput:
     The frame's copy off the device is queued at once (``Simulation.request_output``); with ``background``
     (the default) the process's writer waits for it and stores it while the simulation steps on (the
     store then belongs to the writer's child process: ``writer`` is trimmed and not used again).
+    ``create`` makes a new store in the writer's child, so that this process need not import zarr.
     ``flush`` waits for the frames handed over.
     """
 
-    def __init__(self, writer: TrajectoryWriter, background: bool = True):
+    def __init__(self, writer: TrajectoryWriter | None, background: bool = True):
         self.writer = writer
-        self.last_step = writer.last_step
+        self.path = writer.path if writer is not None else None
+        self.last_step = writer.last_step if writer is not None else None
         self._requests = _Requests() if background else None
-        if self._requests is not None:
+        if self._requests is not None and writer is not None:
             writer.trim()
             self._requests.submit("open", writer.path, writer.fsync)
+
+    @classmethod
+    def create(cls, path: str, Lx: int, Ly: int, N: int, attrs: dict, *, dtype: str, overwrite: bool = False,
+               background: bool = True) -> "TrajectoryOutput":
+        """A new store (``TrajectoryWriter.create``), made by the writer's child process with
+        ``background``, where it stays; a failure is raised at the next request or ``flush``."""
+        kwargs = {"dtype": dtype, "overwrite": overwrite}
+        if not background:
+            return cls(TrajectoryWriter.create(path, Lx, Ly, N, attrs, **kwargs), background=False)
+        out = cls(None)
+        out.path = path
+        out._requests.submit("create", path, Lx, Ly, N, attrs, kwargs)
+        return out
 
     def __call__(self, sim) -> None:
         if self.last_step == sim.step_count:
@@ -158,7 +173,7 @@ class TrajectoryOutput:
         if self._requests is None:
             self.writer.append(sim.time, sim.step_count, output.result()["fields"], output.result()["cells"])
         else:
-            self._requests.submit("append", self.writer.path, sim.time, sim.step_count,
+            self._requests.submit("append", self.path, sim.time, sim.step_count,
                                   output.then(lambda o: o["fields"]), output.then(lambda o: o["cells"], 0))
 
     def flush(self) -> None:
@@ -167,7 +182,7 @@ class TrajectoryOutput:
         if self._requests is None:
             self.writer.trim()
         else:
-            self._requests.submit("trim", self.writer.path)
+            self._requests.submit("trim", self.path)
             self._requests.wait()
 
 

@@ -33,7 +33,6 @@ import os
 from typing import Any, Iterable
 
 import numpy as np
-from zarr.core.sync import sync
 
 from . import __version__
 from .chunk_files import FrameChunks, writable_directly
@@ -58,6 +57,14 @@ CELL_PREFIX = "cell_"
 _RESERVED = {"format", "format_version", "warpcell_version", "Lx", "Ly", "N", "dtype",
              "field_names", "cell_names", "frames_complete"}
 _CKE = {"name": "default", "configuration": {"separator": "/"}}
+
+
+def sync(coroutine):
+    """Run a coroutine on zarr's event loop. zarr is imported on first use: a simulation whose stores
+    are created and written by a writer process (``warpcell.output``) never imports it."""
+    from zarr.core.sync import sync as run
+
+    return run(coroutine)
 
 
 async def _write_frame(arrays_and_values, i: int) -> None:

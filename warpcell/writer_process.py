@@ -7,8 +7,8 @@ GIL, and the thread that queues the GPU's next steps waits for it after every he
 H100 the paper run took twice as long with output as without. The child (``python -m
 warpcell.writer_process``, started by ``subprocess``: it inherits neither CUDA nor zarr's event-loop
 thread, and never re-runs the user's script as multiprocessing's spawn would) owns one
-``TrajectoryWriter`` per store and serves requests strictly in order over a socket pair: ``open``,
-``append``, ``trim``, ``close`` a trajectory, ``checkpoint`` a state. Every request gets a reply; a
+``TrajectoryWriter`` per store and serves requests strictly in order over a socket pair: ``create``
+or ``open``, ``append``, ``trim``, ``close`` a trajectory, ``checkpoint`` a state. Every request gets a reply; a
 failed one re-raises the child's exception in the caller. (``warpcell.output`` runs one child for
 trajectories and one for checkpoints, and orders the two.)
 
@@ -210,6 +210,10 @@ def _serve(conn: Connection, sock: socket.socket, parent: int) -> None:
                 _, fds, _, _ = socket.recv_fds(sock, 1, 1)
                 shared = mmap.mmap(fds[0], args[0])
                 os.close(fds[0])
+                value = None
+            elif op == "create":
+                Lx, Ly, N, attrs, kwargs = args
+                writers[path] = TrajectoryWriter.create(path, Lx, Ly, N, attrs, **kwargs)
                 value = None
             elif op == "open":
                 writers[path] = TrajectoryWriter.open(path, fsync=args[0])
