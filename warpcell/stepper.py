@@ -28,6 +28,12 @@ CUDA_MIN_BLOCKS = 0  # blocks per SM the stepping kernels must fit (kernels/term
 GRAPH_STEPS = 10  # steps recorded in one CUDA graph: one graph launch per 10 steps, not per step
 
 
+# the rate kernels each integrator launches (only these are built and compiled: a rate kernel takes seconds to
+# compile on a machine's first run)
+UPDATES = {"heun": (rates.Update.PREDICT, rates.Update.CORRECT), "euler": (rates.Update.EULER,),
+           "rkl2": (rates.Update.PREDICT, rates.Update.RATE)}
+
+
 def cell_coefficients(model: ModelParameters) -> list[float]:
     """The coefficients a replica of a batch may have of its own, as kernels read them per cell:
     (zeta, K, J, 8 gamma / lambda, 2 gamma lambda)."""
@@ -53,12 +59,13 @@ class _Kernels:
     P and block width (compile-time constants: the patch walk's trip counts, strides and bounds fold away)."""
 
     def __init__(self, scalar, terms, nine_point: bool, records: int, P: int, block: int, clear: bool = True,
-                 min_blocks: int = 0):
+                 min_blocks: int = 0, updates=None):
         self.terms, self.clears = terms, clear
         self.clear_tissue, self.tissue_sums, self.tissue_stress = tissue.build(scalar, terms, P, block, records, min_blocks)
         self.force_and_torque = forces.build(scalar, terms, nine_point, P, block, records, min_blocks)
-        # a build that leaves the lattice sums alone (output) only evaluates rates: no state update
-        updates = rates.Update if clear else [rates.Update.RATE]
+        # ``updates``: the rate kernels built (default every one); a build that leaves the lattice sums alone
+        # (output) only evaluates rates: no state update
+        updates = updates or (rates.Update if clear else [rates.Update.RATE])
         self.rate_update = {u: rates.build(scalar, terms, nine_point, u, clear, P, block, records, min_blocks)
                             for u in updates}
 
@@ -145,7 +152,8 @@ class Stepper:
         # deterministic mode: each lane of a cell's block makes ceil(P^2 / block) atomic adds per lattice field
         records = -(-P * P // self.block) + 1 if numerics.deterministic else 0
         min_blocks = 0 if device.is_cpu else CUDA_MIN_BLOCKS
-        self.kernels = _Kernels(scalar, model.terms(), nine, records, P, self.block, min_blocks=min_blocks)
+        self.kernels = _Kernels(scalar, model.terms(), nine, records, P, self.block, min_blocks=min_blocks,
+                                updates=UPDATES[numerics.integrator])
         # output evaluations leave the lattice sums in place for the caller to read
         self.diagnostic_kernels = _Kernels(scalar, model.terms(diagnostics=True), nine, records, P, self.block,
                                            clear=False)
