@@ -60,3 +60,31 @@ def test_launch_bounds_reach_the_stepping_kernels(tmp_path):
         assert f".maxntid {CUDA_CELL_BLOCK}" in ptx and ".minnctapersm 7" in ptx, kernel.key
     free = _Kernels(wp.float32, Terms(), False, 0, P, CUDA_CELL_BLOCK)
     assert ".minnctapersm" not in _ptx(free.force_and_torque, tmp_path / "f")
+
+
+@pytest.mark.parametrize("integrator", ["heun", "euler", "rkl2"])
+def test_the_kernels_compiled_up_front_are_the_ones_a_run_launches(integrator, monkeypatch):
+    """``Stepper.kernels_launched`` lists what ``compile_kernels`` compiles before a CUDA graph is captured
+    (where nothing may compile) and before the run: every kernel the relaxation, the steps and an output
+    evaluation launch (recorded here on the CPU device), and with Heun no Euler or RATE rate kernel."""
+    import warpcell
+
+    params = {"R": 5.0, "lambda": 2.0, "gamma": 0.05, "mu": 3.0, "kappa": 0.3, "xi": 1.0, "zeta": 0.08,
+              "K": 0.02, "J": 0.05, "dt": 0.05, "integrator": integrator}
+    from warpcell import simulation
+
+    sim = warpcell.Simulation.seeded(3, 32, 32, params, seed=1, device="cpu")
+    launched, launch, compiled = [], wp.launch, []
+    monkeypatch.setattr(wp, "launch", lambda kernel, *a, **kw: launched.append(kernel) or launch(kernel, *a, **kw))
+    monkeypatch.setattr(simulation, "compile_kernels", lambda device, kernels: compiled.extend(kernels))
+    sim.relax(0.15)  # compiles the relaxation's kernels and the run's, output included
+    assert launched and set(launched) <= set(compiled)
+    assert set(sim.stepper.kernels_launched()) <= set(compiled)
+    launched.clear()
+    sim.step(3)
+    stepping = set(launched)
+    sim.tissue_fields()
+    assert stepping <= set(sim.stepper.kernels_launched(output=False))
+    assert set(launched) <= set(sim.stepper.kernels_launched())
+    if integrator == "heun":
+        assert set(sim.stepper.kernels.rate_update) == {rates.Update.PREDICT, rates.Update.CORRECT}

@@ -18,7 +18,7 @@ from warpcell.errors import ParameterError
 from warpcell.monitor import diagnose_health
 from warpcell.parameters import ModelParameters, Numerics, from_mapping
 from warpcell.state import State
-from warpcell.stepper import Stepper
+from warpcell.stepper import Stepper, compile_kernels
 from warpcell.transfer import Deferred
 
 TISSUE_FIELDS = ("phi_sum", "Qxx", "Qxy", "vx", "vy", "pressure", "sigma_xx", "sigma_xy", "sigma_yy")
@@ -188,6 +188,8 @@ class Simulation:
                           self.state.Lx, self.state.Ly, self.scalar, self.device, workspace=self.stepper.ws,
                           replicas=self.state.replicas)
         passive.set_replica_models([m.passive() for m in self.replica_models], self.replica_sizes)
+        # every kernel of the relaxation and of the run after it (output included) compiles at once
+        compile_kernels(self.device, passive.kernels_launched(output=False) + self.stepper.kernels_launched())
         self._advance(passive, steps, [m.passive() for m in self.replica_models])  # (empties the cache)
         self.state.step, self.state.time = 0, 0.0
 

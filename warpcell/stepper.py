@@ -14,6 +14,8 @@ steps are recorded once as a CUDA graph and replayed.
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import warp as wp
 
@@ -71,6 +73,19 @@ class _Kernels:
 
     def all(self):
         return [v for v in vars(self).values() if isinstance(v, wp.Kernel)] + list(self.rate_update.values())
+
+    def stepping(self):
+        """The kernels a time step launches (tissue sums where no rate kernel filled them, forces, rates)."""
+        return [self.tissue_sums, self.force_and_torque, *self.rate_update.values()]
+
+
+def compile_kernels(device, kernels) -> None:
+    """Compile (or load from Warp's kernel cache) ``kernels`` for ``device``, all at once on parallel threads:
+    on a machine's first CUDA run each patch kernel takes seconds to compile, one after another when they
+    are first launched (on the CPU device they still compile when first launched)."""
+    if device.is_cuda:
+        modules = list(dict.fromkeys(k.module for k in kernels))
+        wp.force_load(device, modules=modules, max_workers=os.cpu_count() or 1)
 
 
 class TissueSums:
@@ -172,6 +187,15 @@ class Stepper:
         self._graphs = {}  # (steps, parity at start) -> (CUDA graph, parity after), for self._graph_state
         self._graph_state = None
         self.copies = HostCopies(device)  # health checks and output come back through its pinned buffers
+
+    def kernels_launched(self, output: bool = True) -> list:
+        """Every kernel ``step`` launches, and with ``output`` those of ``diagnose`` too."""
+        kernels = [*self.kernels.stepping(), self.diagnostic_kernels.clear_tissue, self.cell_health]
+        if self.numerics.integrator == "rkl2":
+            kernels += [self.stage_update, self.centre_sums, self.recentre, self.shift_patches]
+        if output:
+            kernels += [*self.diagnostic_kernels.all(), self.centre_sums]
+        return list(dict.fromkeys(kernels))
 
     @property
     def block(self) -> int:
@@ -339,9 +363,7 @@ class Stepper:
         ``Workspace`` invariant holds, which every step keeps."""
         key = (steps, self.ws.parity)
         if key not in self._graphs:
-            updates = [self.stage_update, self.centre_sums, self.recentre, self.shift_patches]
-            for kernel in self.kernels.all() + updates:
-                kernel.module.load(self.device)
+            compile_kernels(self.device, self.kernels_launched(output=False))  # none may compile while capturing
             start = self.ws.parity
             with wp.ScopedCapture(device=self.device, force_module_load=True) as capture:
                 for _ in range(steps):
