@@ -144,6 +144,7 @@ class TrajectoryOutput:
     """
 
     def __init__(self, writer: TrajectoryWriter | None, background: bool = True):
+        """``writer``: an open store (None only from ``create``, whose store the writer's child holds)."""
         self.writer = writer
         self.path = writer.path if writer is not None else None
         self.last_step = writer.last_step if writer is not None else None
