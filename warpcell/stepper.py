@@ -8,9 +8,8 @@ state it writes). So the tissue sums of every state a Heun or Euler step makes c
 that makes it, and an evaluation is two launches: a Heun step four, an Euler step two. A standalone
 ``tissue_sums`` launch fills them only where no rate kernel did (``Workspace`` states when): before the
 first step, after an output evaluation or a change of state or stepper, and for RKL2's stage states.
-All buffers are allocated once, so a step is a fixed sequence of launches: ``GRAPH_STEPS`` steps are
-recorded once as a graph and replayed (a CUDA graph; on the CPU Warp's API capture, replayed in C++
-without Python's cost per launch: +15 % steps/s on a 20-cell scene).
+All buffers are allocated once, so a step is a fixed sequence of launches; on CUDA ``GRAPH_STEPS``
+steps are recorded once as a CUDA graph and replayed.
 """
 
 from __future__ import annotations
@@ -28,7 +27,7 @@ from warpcell.transfer import Deferred, HostCopies
 
 CUDA_CELL_BLOCK = 256  # threads per cell for the kernels that integrate over a patch
 CUDA_MIN_BLOCKS = 0  # blocks per SM the stepping kernels must fit (kernels/terms.py launch_bounds); 0: no bound
-GRAPH_STEPS = 10  # steps recorded in one graph: one graph launch per 10 steps, not per step
+GRAPH_STEPS = 10  # steps recorded in one CUDA graph: one graph launch per 10 steps, not per step
 
 
 # the rate kernels each integrator launches (only these are built and compiled: a rate kernel takes seconds to
@@ -185,7 +184,7 @@ class Stepper:
             self.ws.phi_third = wp.zeros_like(self.ws.phi_star)
             self.ws.theta_next, self.ws.theta_third = wp.zeros_like(self.ws.theta_star), wp.zeros_like(self.ws.theta_star)
         self._views = {}  # id -> (array, its flat view), see flat()
-        self._graphs = {}  # (steps, parity at start) -> (graph, parity after), for self._graph_state
+        self._graphs = {}  # (steps, parity at start) -> (CUDA graph, parity after), for self._graph_state
         self._graph_state = None
         self.copies = HostCopies(device)  # health checks and output come back through its pinned buffers
 
@@ -342,28 +341,31 @@ class Stepper:
         return bufs_phi[len(stages) % 3]
 
     def step(self, state: State, n: int = 1):
-        """Advance ``state`` by n full steps: replays of a graph of up to GRAPH_STEPS steps (``_graph``)."""
+        """Advance ``state`` by n full steps (on the GPU: replays of a CUDA graph of up to GRAPH_STEPS steps)."""
         self.prime(state)
-        if self._graph_state is not state:
-            self._graphs, self._graph_state = {}, state
-        whole, rest = divmod(n, GRAPH_STEPS)
-        for steps in [GRAPH_STEPS] * whole + ([rest] if rest else []):
-            graph, parity = self._graph(state, steps)
-            wp.capture_launch(graph)
-            self.ws.parity = parity
+        if self.device.is_cuda:
+            if self._graph_state is not state:
+                self._graphs, self._graph_state = {}, state
+            whole, rest = divmod(n, GRAPH_STEPS)
+            for steps in [GRAPH_STEPS] * whole + ([rest] if rest else []):
+                graph, parity = self._graph(state, steps)
+                wp.capture_launch(graph)
+                self.ws.parity = parity
+        else:
+            for _ in range(n):
+                self._launch_step(state)
         state.step += n
         state.time = state.step * self.numerics.dt
 
     def _graph(self, state: State, steps: int):
-        """The graph of ``steps`` consecutive steps of ``state`` from the current parity of the lattice
+        """The CUDA graph of ``steps`` consecutive steps of ``state`` from the current parity of the lattice
         sums, recorded on first use, and the parity it leaves. Recorded and replayed only where the
         ``Workspace`` invariant holds, which every step keeps."""
         key = (steps, self.ws.parity)
         if key not in self._graphs:
             compile_kernels(self.device, self.kernels_launched(output=False))  # none may compile while capturing
             start = self.ws.parity
-            # on the CPU a launch may load its module while Warp records (API capture): load none in advance
-            with wp.ScopedCapture(device=self.device, force_module_load=self.device.is_cuda) as capture:
+            with wp.ScopedCapture(device=self.device, force_module_load=True) as capture:
                 for _ in range(steps):
                     self._launch_step(state)
             self._graphs[key] = (capture.graph, self.ws.parity)
