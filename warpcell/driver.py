@@ -62,10 +62,10 @@ def start(scene: dict, store: str, *, device: str | None = None, overwrite: bool
     # the writer's child creates the store (this process never imports zarr) and stores frame 0
     frames = TrajectoryOutput.create(store, sim.state.Lx, sim.state.Ly, sim.n_cells, {"scene": scene},
                                      dtype=scene["numerics"]["precision"], overwrite=overwrite)
-    frames(sim)
-    frames.flush()  # a store that cannot be made or written fails here, with its own error
     first = Checkpointer(os.path.join(store, "checkpoints"), scene, follows=store)
-    first(sim)
+    frames(sim)
+    first(sim)  # stored after frame 0, on the other lane while frame 0's store is trimmed
+    frames.flush()  # a store that cannot be made or written fails here, with its own error
     first.flush()  # a run killed from here on resumes
     attach_outputs(sim, scene, frames, store, progress)
     return sim

@@ -117,8 +117,8 @@ def start_batch(scenes: list[dict], stores: list[str], *, device: str | None = N
     checkpoints = EachReplica([Checkpointer(os.path.join(store, "checkpoints"), s, follows=store)
                                for s, store in zip(scenes, stores)], views)
     frames(batch)
+    checkpoints(batch)  # after frame 0 of every store: the writer stores requests in order
     frames.flush()  # a store that cannot be made or written fails here, with its own error
-    checkpoints(batch)
     checkpoints.flush()
     batch.add_callback(frames, steps_of(first, first["output"]["frame_every"], "output.frame_every"))
     batch.add_callback(checkpoints, steps_of(first, first["output"]["checkpoint_every"], "output.checkpoint_every"))
