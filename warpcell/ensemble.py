@@ -8,8 +8,6 @@ from __future__ import annotations
 import os
 from typing import TYPE_CHECKING
 
-import numpy as np
-
 from warpcell.errors import ParameterError
 from warpcell.output import Checkpointer, TrajectoryOutput, start_writer
 from warpcell.transfer import Deferred
@@ -19,7 +17,8 @@ if TYPE_CHECKING:
 
 
 class ReplicaView:
-    """Replica b of a batched simulation, seen as a Simulation by the output callbacks."""
+    """Replica b of a batched simulation, seen as a Simulation by the output callbacks (what they read of
+    one: the clock, the numerics and ``request_output`` / ``request_checkpoint``)."""
 
     def __init__(self, batch: Simulation, b: int):
         self.batch, self.b = batch, b
@@ -31,15 +30,6 @@ class ReplicaView:
     numerics = property(lambda self: self.batch.numerics)
     time = property(lambda self: self.batch.time)
     step_count = property(lambda self: self.batch.step_count)
-
-    def tissue_fields(self) -> dict[str, np.ndarray]:
-        return dict(self.request_output().result()["fields"])
-
-    def cell_series(self) -> dict[str, np.ndarray]:
-        return dict(self.request_output().result()["cells"])
-
-    def checkpoint_arrays(self) -> dict[str, np.ndarray]:
-        return self.request_checkpoint().result()
 
     def request_output(self) -> Deferred:
         """This replica's slice of the batch's output (``Simulation.request_output``)."""
