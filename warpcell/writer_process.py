@@ -190,6 +190,8 @@ def _exit_with(parent: int) -> None:
 
 
 def _serve(conn: Connection, sock: socket.socket, parent: int) -> None:
+    import zarr  # noqa: F401  every store request needs it: imported now, while the parent seeds and relaxes
+
     from warpcell.checkpoint import save_checkpoint
     from warpcell.trajectory import TrajectoryWriter
 
