@@ -205,7 +205,7 @@ def test_info_and_scenes(straight):
 
 
 def test_a_new_run_leaves_zarr_to_the_writer_processes(tmp_path):
-    """The simulation's process of ``warpcell run`` never imports zarr (0.9 s of start-up on the GPU host):
+    """The simulation's process of ``warpcell run`` never imports zarr (its import would be start-up time):
     the writer's children create the store and store every frame and checkpoint; the store is complete."""
     store = tmp_path / "run.zarr"
     code = ("import sys; sys.path.insert(0, 'tests'); from test_driver import small_scene; from warpcell import driver;"

@@ -96,8 +96,8 @@ def _writer() -> _Writer:
 
 
 def start_writer() -> None:
-    """Start this process's writer now (its children take ~1 s to import zarr): the first frame or
-    checkpoint handed over then need not wait for them."""
+    """Start this process's writer now (its children import zarr as they start, 0.2-0.3 s on a 2-core CPU
+    machine): the first frame or checkpoint handed over then need not wait for them."""
     _writer()
 
 
