@@ -3,7 +3,7 @@
 # important first (a call that runs out of time still returns what finished; logs go to $OUT).
 # Expects warp-lang and zarr in /tmp/site (../shared/gpu/stage-wheels.sh).
 # There is no pip install there: /tmp/pkg mirrors the installed layout (kernels/ -> warpcell/kernels).
-# Knobs (environment): NO_TESTS, NO_BENCH, TEST_TIMEOUT, CELLS, STEPS, DET (off|on|both), PROFILE, BLOCK, PATCH,
+# Knobs (environment): NO_TESTS, NO_BENCH, TEST_TIMEOUT, CELLS, STEPS, BENCH_ARGS (e.g. "--sync-every 250"), DET (off|on|both), PROFILE, BLOCK, PATCH,
 # RESTART (t_run of scripts/restart_identity.py), PAPER_RUN (PAPER_ARGS: extra CLI arguments, PAPER_TAG: log name),
 # TIMING (scripts/output_cost.py and scripts/run_timing.py on the paper scene), REPLICAS, BIG_CELLS, BLOCK_SWEEP,
 # NCU (cell counts: Nsight Compute report of one step's kernels, scripts/profile_step.py).
@@ -18,7 +18,7 @@ export PYTHONPATH=/tmp/site:/tmp/pkg PYTHONUNBUFFERED=1
 nvidia-smi --query-gpu=name,memory.total,driver_version,clocks.max.sm --format=csv
 [ -n "$NO_TESTS" ] || WARPCELL_TEST_DEVICE=cuda timeout "${TEST_TIMEOUT:-300}" python3 -m pytest -q -p no:cacheprovider \
   tests/test_reference.py tests/test_physics.py tests/test_stability.py tests/test_batch.py tests/test_determinism.py tests/test_fused_sums.py tests/test_transfer.py 2>&1 | tee "$OUT/cuda_tests.log"
-bench() { python3 scripts/bench.py --device cuda --steps "${STEPS:-500}" "$@"; }
+bench() { python3 scripts/bench.py --device cuda --steps "${STEPS:-500}" $BENCH_ARGS "$@"; }
 [ -n "$NO_BENCH" ] || bench --cells ${CELLS:-896 3584 14336 57344} ${BLOCK:+--block $BLOCK} ${PATCH:+--patch $PATCH} --deterministic "${DET:-off}" ${PROFILE:+--profile} \
   --csv "$OUT/bench.csv" 2>&1 | tee "$OUT/bench.log"
 if [ -n "$RESTART" ]; then  # kill -9 + resume vs straight runs, both modes

@@ -10,16 +10,21 @@ spends copying frames and checkpoints off the device and handing them over (the 
 
 from __future__ import annotations
 
-import argparse
-import collections
-import cProfile
-import pstats
-import tempfile
 import time
 
-from warpcell import driver, output, simulation
-from warpcell.scene import apply_overrides, load_preset
-from warpcell.writer_process import WriterProcess
+T_IMPORT = time.perf_counter()
+
+import argparse  # noqa: E402
+import collections  # noqa: E402
+import cProfile  # noqa: E402
+import pstats  # noqa: E402
+import tempfile  # noqa: E402
+
+from warpcell import driver, output, simulation  # noqa: E402
+from warpcell.scene import apply_overrides, load_preset  # noqa: E402
+from warpcell.writer_process import WriterProcess  # noqa: E402
+
+T_IMPORTED = time.perf_counter()
 
 
 def timed(totals, key, f):
@@ -64,9 +69,11 @@ def main(argv=None):
             pstats.Stats(profile).sort_stats("cumulative").print_stats(25)
         driver.run_to_end(sim, scene)
         t2 = time.perf_counter()
-    print(f"{args.scene} {' '.join(args.set)}: start (seed, relax, frame 0, checkpoint 0) {t1 - t0:.2f} s, run {t2 - t1:.2f} s")
+    print(f"{args.scene} {' '.join(args.set)}: imports {T_IMPORTED - T_IMPORT:.2f} s, start (seed, relax, frame 0, "
+          f"checkpoint 0) {t1 - t0:.2f} s, run {t2 - t1:.2f} s, store removed {time.perf_counter() - t2:.2f} s")
     for key, (n, s) in sorted(totals.items()):
         print(f"  {key:40s} {n:6d} calls {s:8.2f} s ({1e3 * s / max(n, 1):7.2f} ms each)")
+    print(f"main returned at {time.time():.3f} (epoch s; the rest of the process's life is its exit)", flush=True)
 
 
 if __name__ == "__main__":
