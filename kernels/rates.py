@@ -13,6 +13,9 @@ The new state's sums need its angle, known only after the block's omega reductio
 second pass over the patch after it: over phi* as written (Heun's predictor) or, when the kernel writes
 the new state of a full step, inside the pass that moves the patch to its new centre of mass (MODEL.md
 §3: the block reduces the centre, then writes the patch shifted into the state, and sums it there).
+Heun's corrector writes the new phi straight into the state (y0, which it reads only node by node), so
+in the usual step, where no patch moves by a whole node, that pass only reads it back; a block whose
+patch moves copies it out first and shifts it from the copy.
 """
 
 import functools
@@ -143,11 +146,13 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
                 rate_phi[k] = d
             new = scalar(0.0)
             if wp.static(update == Update.PREDICT or update == Update.EULER):
-                new = y0_phi[k] + h * d
+                new = hood[0] + h * d  # y0 is the stage input here (Stepper.launch_rate)
+                out_phi[k] = new
             if wp.static(update == Update.CORRECT):
                 new = y0_phi[k] + h * (k1_phi[k] + d)
-            if wp.static(update != Update.RATE):
-                out_phi[k] = new
+                # into y0 itself, in place (only this lane reads y0's node k): the new state where the patch
+                # stays put, as it does in most steps; a patch that moves is shifted from a copy below
+                moved_phi[k] = new
             if wp.static(update.ends_step):
                 com += centre_terms(new, x0 + c, y0 + r, trig_x, trig_y)
             r, c = next_node(r, c, dr, dc, P)
@@ -176,8 +181,8 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
         dx = int(0)
         dy = int(0)
         if wp.static(update.ends_step):
-            # the reduction is a block barrier: every lane's out_phi is written and every read of the
-            # origin and of moved_phi (y0 or the stage input) is done, so the block may move its patch
+            # the reduction is a block barrier: every lane's new phi is written and every read of the
+            # origin and (Euler) of moved_phi, the stage input, is done, so the block may move its patch
             s = wp.tile_sum(wp.tile(com, preserve_type=True))[0]
             cx, cy, ox, oy, dx, dy = recentre_cell(s[0], s[1], s[2], s[3], x0, y0, Lx, Ly, P // 2)
             if lane == 0:
@@ -185,6 +190,11 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
                 origin[i, 1] = oy
                 centre[i, 0] = cx
                 centre[i, 1] = cy
+            if wp.static(update == Update.CORRECT):
+                if dx != 0 or dy != 0:  # the same in every lane, so the barrier below is the whole block's
+                    for j in range(lane, nodes, block):
+                        out_phi[base + j] = moved_phi[base + j]
+                    wp.tile_sum(wp.tile(dx))  # a block barrier: the copy is complete before the shift reads it
         if wp.static(fills):
             # the new state's tissue sums and area, for the next evaluation: a second pass over the new patch
             # (at the end of a step moved to its new origin, as it is written to moved_phi)
@@ -195,7 +205,13 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
             c = c0
             for j in range(lane, nodes, block):
                 p = scalar(0.0)
-                if wp.static(update.ends_step):
+                if wp.static(update == Update.CORRECT):
+                    if dx == 0 and dy == 0:
+                        p = moved_phi[base + j]  # this lane's own node, written above
+                    else:
+                        p = shifted(out_phi, base, r, c, dx, dy, P)
+                        moved_phi[base + j] = p
+                elif wp.static(update == Update.EULER):
                     p = shifted(out_phi, base, r, c, dx, dy, P)
                     moved_phi[base + j] = p
                 else:

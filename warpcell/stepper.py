@@ -276,6 +276,7 @@ class Stepper:
         and zeroes the one after, then advances the parity."""
         ws, m, s = self.ws, self.model, self.scalar
         sums, new, old = ws.tissue, ws.following(1), ws.following(2)
+        assert update is rates.Update.CORRECT or y0 is None, "only the corrector's y0 differs from its stage input"
         y0_phi, y0_theta = y0 or (phi, theta)
         k1_phi, k1_theta = k1 or (ws.k1_phi, ws.k1_theta)
         rate_phi, rate_theta = rate or (ws.k2_phi, ws.k2_theta)
