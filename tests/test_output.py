@@ -143,7 +143,10 @@ class _FakeProcess:
             raise OSError("disk full")
         self.log.append((op, args[1] if op == "append" else args[-1]["step"], start, time.perf_counter()))
 
-    def close(self):
+    def stop(self):
+        pass
+
+    def wait(self):
         pass
 
 

@@ -27,9 +27,10 @@ class _Lane:
         thread waits for the device, not the simulation's."""
         return self.process.call(op, path, *map_leaves(args, lambda v: v.result() if isinstance(v, Deferred) else v))
 
-    def close(self) -> None:
+    def finish(self) -> None:
+        """Wait until every request handed over is answered, then tell the child to exit."""
         self.thread.shutdown(wait=True)
-        self.process.close()
+        self.process.stop()
 
 
 class _Writer:
@@ -81,8 +82,11 @@ class _Writer:
         return self.checkpoints.call(*request)
 
     def close(self) -> None:
-        self.frames.close()
-        self.checkpoints.close()
+        """The frames first (a checkpoint may wait for them), then both children exit at once."""
+        for lane in (self.frames, self.checkpoints):
+            lane.finish()
+        for lane in (self.frames, self.checkpoints):
+            lane.process.wait()
 
 
 _WRITER: _Writer | None = None

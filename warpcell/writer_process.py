@@ -97,6 +97,11 @@ class WriterProcess:
 
     def close(self, timeout: float = 60.0) -> None:
         """Let the child finish its requests and close its stores; wait for it to exit."""
+        self.stop()
+        self.wait(timeout)
+
+    def stop(self) -> None:
+        """Tell the child to close its stores and exit once its requests are done (``wait`` for it)."""
         with self._lock:
             if self._conn is None:
                 return
@@ -107,6 +112,8 @@ class WriterProcess:
             self._conn.close()
             self._conn = None
             self._socket.close()
+
+    def wait(self, timeout: float = 60.0) -> None:
         try:
             self._process.wait(timeout)
         except subprocess.TimeoutExpired:
@@ -245,3 +252,6 @@ if __name__ == "__main__":
 
     fd = int(sys.argv[1])
     writer_process._serve(Connection(os.dup(fd)), socket.socket(fileno=fd), int(sys.argv[2]))
+    # every store is closed and every request answered: skip the interpreter's teardown (zarr's event-loop
+    # thread, its modules), which took the checkpoint child ~0.1 s of every run's end on the 2-core CPU
+    os._exit(0)
