@@ -6,6 +6,7 @@ import random
 import shutil
 import subprocess
 import sys
+import threading
 import time as _time
 
 import numpy as np
@@ -13,6 +14,7 @@ import pytest
 
 from test_checkpoint import tree_hash
 from traj_kill import LX, LY, N, REPO, check_frames, frame
+from warpcell import trajectory
 from warpcell.errors import StoreError
 from warpcell.trajectory import TrajectoryWriter, open_trajectory
 
@@ -69,6 +71,26 @@ def test_create_refuses_existing(tmp_path):
         TrajectoryWriter.create(tmp_path / "s", LX, LY, N)
     TrajectoryWriter.create(tmp_path / "s", LX, LY, N, overwrite=True)
     assert open_trajectory(tmp_path / "s").n_frames == 0
+
+
+def test_overwrite_deletes_the_old_store_in_the_background_and_leftovers_of_killed_runs(tmp_path, monkeypatch):
+    """The old store is renamed out of the way at once and deleted on a thread; a half-deleted one that a killed
+    process left beside it goes too, and nothing of another store's name is touched."""
+    make(tmp_path / "s", 3)
+    left = tmp_path / ".s.discarded-0badcafe"  # as a process killed while deleting would leave it
+    shutil.copytree(tmp_path / "s", left)
+    make(tmp_path / "t", 1)
+    other = tmp_path / ".t.discarded-feedbeef"
+    other.mkdir()
+    held, rmtree = threading.Event(), shutil.rmtree
+    monkeypatch.setattr(trajectory.shutil, "rmtree", lambda d, **kw: (held.wait(30), rmtree(d, **kw)))
+    TrajectoryWriter.create(tmp_path / "s", LX, LY, N, overwrite=True)  # returns while the deletion is held
+    assert open_trajectory(tmp_path / "s").n_frames == 0
+    assert len([n for n in os.listdir(tmp_path) if n.startswith(".s.discarded-")]) == 2
+    held.set()
+    trajectory.wait_for_discards()
+    assert sorted(os.listdir(tmp_path)) == [".t.discarded-feedbeef", "s", "t"]
+    assert open_trajectory(tmp_path / "t").n_frames == 1
 
 
 def _partial_append(path, k):

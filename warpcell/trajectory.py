@@ -31,6 +31,9 @@ from __future__ import annotations
 import asyncio
 import math
 import os
+import shutil
+import threading
+import uuid
 from typing import Any, Iterable
 
 import numpy as np
@@ -172,6 +175,29 @@ def _check_root(path: str, mode: str):
     return g, attrs, arrays
 
 
+_DISCARDS: list[threading.Thread] = []
+
+
+def _discard(path: str) -> None:
+    """Remove an old store without making its replacement wait: renamed at once to a hidden sibling and
+    deleted on a thread (a paper-scene store of 1.6 GB took 0.45-0.7 s to delete, at the start of every
+    ``--overwrite`` run). Siblings that a killed process left half-deleted go with it."""
+    parent, name = os.path.split(os.path.abspath(path))
+    prefix = f".{name}.discarded-"
+    os.rename(path, os.path.join(parent, prefix + uuid.uuid4().hex[:8]))
+    doomed = [os.path.join(parent, n) for n in os.listdir(parent) if n.startswith(prefix)]
+    thread = threading.Thread(target=lambda: [shutil.rmtree(d, ignore_errors=True) for d in doomed],
+                              name="warpcell-discard")  # not a daemon: the interpreter's exit waits for it
+    thread.start()
+    _DISCARDS.append(thread)
+
+
+def wait_for_discards() -> None:
+    """Wait until every store discarded by this process is deleted (a process leaving by ``os._exit``)."""
+    while _DISCARDS:
+        _DISCARDS.pop().join()
+
+
 class TrajectoryWriter:
     """Appends frames to a trajectory store. Use :meth:`create` or :meth:`open`."""
 
@@ -203,8 +229,6 @@ class TrajectoryWriter:
         """Create a new store at ``path`` (must not exist or be an empty directory, unless
         ``overwrite``). ``attrs`` (JSON-serialisable; normally ``{"scene": scene}``) go into the
         root attributes. ``fsync=True`` fsyncs each frame's files before committing it."""
-        import shutil
-
         import zarr
         from zarr.codecs import ZstdCodec
         from zarr.storage import LocalStore
@@ -230,7 +254,7 @@ class TrajectoryWriter:
             if os.listdir(p):
                 if not overwrite:
                     raise StoreError(f"{p}: exists and is not empty; refusing to overwrite (pass overwrite)")
-                shutil.rmtree(p)
+                _discard(p)
         root_attrs = {
             "format": FORMAT,
             "format_version": FORMAT_VERSION,

@@ -200,7 +200,7 @@ def _serve(conn: Connection, sock: socket.socket, parent: int) -> None:
     import zarr  # noqa: F401  every store request needs it: imported now, while the parent seeds and relaxes
 
     from warpcell.checkpoint import save_checkpoint
-    from warpcell.trajectory import TrajectoryWriter
+    from warpcell.trajectory import TrajectoryWriter, wait_for_discards
 
     threading.Thread(target=_exit_with, args=(parent,), daemon=True).start()
     writers: dict[str, TrajectoryWriter] = {}
@@ -245,6 +245,7 @@ def _serve(conn: Connection, sock: socket.socket, parent: int) -> None:
                 conn.send((False, RuntimeError(f"{type(e).__name__}: {e}")))
     for w in writers.values():
         w.close()
+    wait_for_discards()
 
 
 if __name__ == "__main__":
@@ -252,6 +253,7 @@ if __name__ == "__main__":
 
     fd = int(sys.argv[1])
     writer_process._serve(Connection(os.dup(fd)), socket.socket(fileno=fd), int(sys.argv[2]))
-    # every store is closed and every request answered: skip the interpreter's teardown (zarr's event-loop
-    # thread, its modules), which took the checkpoint child ~0.1 s of every run's end on the 2-core CPU
+    # every store is closed, every request answered and every discarded store deleted: skip the interpreter's
+    # teardown (zarr's event-loop thread, its modules), which took the checkpoint child ~0.1 s of every run's
+    # end on the 2-core CPU
     os._exit(0)
