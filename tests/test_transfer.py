@@ -66,7 +66,10 @@ def test_the_writer_waits_for_a_frame_in_its_own_thread_and_budgets_its_bytes(mo
             assert not any(isinstance(a, Deferred) for a in args)
             return args
 
-        def close(self):
+        def stop(self):
+            pass
+
+        def wait(self):
             pass
 
     monkeypatch.setattr(output, "WriterProcess", Recorder)
