@@ -93,6 +93,14 @@ def test_overwrite_deletes_the_old_store_in_the_background_and_leftovers_of_kill
     assert open_trajectory(tmp_path / "t").n_frames == 1
 
 
+def test_overwrite_refuses_a_link_and_leaves_the_store_behind_it(tmp_path):
+    make(tmp_path / "real", 2)
+    os.symlink(tmp_path / "real", tmp_path / "link")
+    with pytest.raises(StoreError, match="symbolic link"):
+        TrajectoryWriter.create(tmp_path / "link", LX, LY, N, overwrite=True)
+    assert open_trajectory(tmp_path / "real").n_frames == 2
+
+
 def _partial_append(path, k):
     """Simulate a crash inside append: some arrays grown and written, frames_complete unchanged."""
     w = TrajectoryWriter.open(path)

@@ -182,6 +182,8 @@ def _discard(path: str) -> None:
     """Remove an old store without making its replacement wait: renamed at once to a hidden sibling and
     deleted on a thread (a paper-scene store of 1.6 GB took 0.45-0.7 s to delete, at the start of every
     ``--overwrite`` run). Siblings that a killed process left half-deleted go with it."""
+    if os.path.islink(path):  # renaming would move the link, not the store behind it
+        raise StoreError(f"{path}: is a symbolic link; give the store's own path to overwrite it")
     parent, name = os.path.split(os.path.abspath(path))
     prefix = f".{name}.discarded-"
     os.rename(path, os.path.join(parent, prefix + uuid.uuid4().hex[:8]))
