@@ -180,6 +180,7 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
         oy = y0
         dx = int(0)
         dy = int(0)
+        in_place = False  # the new phi already lies where the step leaves it: Heun's corrector, patch not moved
         if wp.static(update.ends_step):
             # the reduction is a block barrier: every lane's new phi is written and every read of the
             # origin and (Euler) of moved_phi, the stage input, is done, so the block may move its patch
@@ -191,7 +192,8 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
                 centre[i, 0] = cx
                 centre[i, 1] = cy
             if wp.static(update == Update.CORRECT):
-                if dx != 0 or dy != 0:  # the same in every lane, so the barrier below is the whole block's
+                in_place = dx == 0 and dy == 0
+                if not in_place:  # the same in every lane, so the barrier below is the whole block's
                     for j in range(lane, nodes, block):
                         out_phi[base + j] = moved_phi[base + j]
                     wp.tile_sum(wp.tile(dx))  # a block barrier: the copy is complete before the shift reads it
@@ -205,15 +207,12 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
             c = c0
             for j in range(lane, nodes, block):
                 p = scalar(0.0)
-                if wp.static(update == Update.CORRECT):
-                    if dx == 0 and dy == 0:
+                if wp.static(update.ends_step):
+                    if in_place:
                         p = moved_phi[base + j]  # this lane's own node, written above
                     else:
                         p = shifted(out_phi, base, r, c, dx, dy, P)
                         moved_phi[base + j] = p
-                elif wp.static(update == Update.EULER):
-                    p = shifted(out_phi, base, r, c, dx, dy, P)
-                    moved_phi[base + j] = p
                 else:
                     p = out_phi[base + j]  # this lane's own node, written above
                 add_node(new_sums, new_sum_phi, lattice_index(ox, oy, row0, r, c, Lx, Ly), p, c2, s2)
