@@ -29,16 +29,25 @@ from .terms import Terms, launch_bounds, module_options
 
 
 class Update(Enum):
-    """What the rate kernel writes, with y0 the state at the start of the step and k1 its first rate."""
+    """What the rate kernel writes, with y0 the state at the start of the step (the corrector's stage input
+    is y*)."""
 
     RATE = "rate"  # k = rate (RKL2 combines the stages itself)
-    PREDICT = "predict"  # k1 = rate and y* = y0 + h rate (Heun's predictor)
+    STAGE = "stage"  # k1 = rate and y1 = y0 + h rate (RKL2's first stage)
+    PREDICT = "predict"  # y* = y0 + h rate (Heun's predictor; the corrector needs no k1, see CORRECT)
     EULER = "euler"  # y_next = y0 + h rate
-    CORRECT = "correct"  # y_next = y0 + h (k1 + rate) (Heun's corrector, h = dt / 2)
+    # y_next = (y0 + y*) / 2 + h rate with h = dt / 2: Heun's corrector y0 + h (k1 + rate), since
+    # y* = y0 + dt k1 (the same step in exact arithmetic, without storing and reloading k1)
+    CORRECT = "correct"
 
     @property
     def stores_rate(self) -> bool:
-        return self in (Update.RATE, Update.PREDICT)
+        return self in (Update.RATE, Update.STAGE)
+
+    @property
+    def advances(self) -> bool:
+        """y = y0 + h rate from the stage input y0 (Heun's predictor, RKL2's first stage, Euler)."""
+        return self in (Update.STAGE, Update.PREDICT, Update.EULER)
 
     @property
     def fills(self) -> bool:
@@ -74,6 +83,7 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
     @wp.kernel(module="unique", module_options=module_options(records), launch_bounds=launch_bounds(block, min_blocks))
     def rate_update(
         phi: wp.array(dtype=scalar),
+        theta: wp.array(dtype=scalar),
         origin: wp.array2d(dtype=wp.int32),
         Lx: int,
         Ly: int,
@@ -87,10 +97,8 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
         inv_A0: scalar,
         rep_coef: scalar,  # 2 kappa / lambda
         inv_xi: scalar,
-        y0_phi: wp.array(dtype=scalar),
+        y0_phi: wp.array(dtype=scalar),  # the state at the start of the step (the corrector's; else the stage input)
         y0_theta: wp.array(dtype=scalar),
-        k1_phi: wp.array(dtype=scalar),
-        k1_theta: wp.array(dtype=scalar),
         h: scalar,
         trig_x: wp.array(dtype=vec2),  # (cos, sin)(2 pi x / Lx) and (2 pi y / Ly): the centre-of-mass tables
         trig_y: wp.array(dtype=vec2),
@@ -145,11 +153,11 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
             if wp.static(update.stores_rate):
                 rate_phi[k] = d
             new = scalar(0.0)
-            if wp.static(update == Update.PREDICT or update == Update.EULER):
+            if wp.static(update.advances):
                 new = hood[0] + h * d  # y0 is the stage input here (Stepper.launch_rate)
                 out_phi[k] = new
             if wp.static(update == Update.CORRECT):
-                new = y0_phi[k] + h * (k1_phi[k] + d)
+                new = scalar(0.5) * (y0_phi[k] + hood[0]) + h * d
                 # into y0 itself, in place (only this lane reads y0's node k): the new state where the patch
                 # stays put, as it does in most steps; a patch that moves is shifted from a copy below
                 moved_phi[k] = new
@@ -172,10 +180,10 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
         if wp.static(spins and terms.vorticity and terms.force):
             dt_theta = dt_theta + coefficients[i, 2] * w
         theta_new = scalar(0.0)
-        if wp.static(update == Update.PREDICT or update == Update.EULER):
-            theta_new = y0_theta[i] + h * dt_theta
+        if wp.static(update.advances):
+            theta_new = theta[i] + h * dt_theta
         if wp.static(update == Update.CORRECT):
-            theta_new = y0_theta[i] + h * (k1_theta[i] + dt_theta)
+            theta_new = scalar(0.5) * (y0_theta[i] + theta[i]) + h * dt_theta
         ox = x0
         oy = y0
         dx = int(0)

@@ -33,7 +33,7 @@ GRAPH_STEPS = 10  # steps recorded in one CUDA graph: one graph launch per 10 st
 # the rate kernels each integrator launches (only these are built and compiled: a rate kernel takes seconds to
 # compile on a machine's first run)
 UPDATES = {"heun": (rates.Update.PREDICT, rates.Update.CORRECT), "euler": (rates.Update.EULER,),
-           "rkl2": (rates.Update.PREDICT, rates.Update.RATE)}
+           "rkl2": (rates.Update.STAGE, rates.Update.RATE)}
 
 
 def cell_coefficients(model: ModelParameters) -> list[float]:
@@ -134,8 +134,8 @@ class Workspace:
         self.ready = None
         self.pressure, self.sxx, self.sxy, self.syy = lattice(), lattice(), lattice(), lattice()  # output only
         self.area, self.force, self.torque, self.omega = cells(), cells(2), cells(), cells()
-        self.k1_phi, self.k2_phi, self.phi_star, self.phi_next = patches_(), patches_(), patches_(), patches_()
-        self.k1_theta, self.k2_theta, self.theta_star = cells(), cells(), cells()
+        self.k2_phi, self.phi_star, self.phi_next = patches_(), patches_(), patches_()
+        self.k2_theta, self.theta_star = cells(), cells()
         self.centre_sums = cells(4)
         self.centre = cells(2)
         self.shift = wp.zeros((N, 2), dtype=wp.int32, device=device)
@@ -180,9 +180,9 @@ class Stepper:
         # per-cell coefficients and zeta per replica: arrays, so that replicas of a batch may differ in them
         self.coefficients = wp.array(np.tile(cell_coefficients(model), (N, 1)), dtype=scalar, device=device)
         self.replica_zeta = wp.array(np.full(replicas, model.zeta), dtype=scalar, device=device)
-        if numerics.integrator == "rkl2" and not hasattr(self.ws, "phi_third"):  # a third stage buffer
-            self.ws.phi_third = wp.zeros_like(self.ws.phi_star)
-            self.ws.theta_next, self.ws.theta_third = wp.zeros_like(self.ws.theta_star), wp.zeros_like(self.ws.theta_star)
+        if numerics.integrator == "rkl2" and not hasattr(self.ws, "phi_third"):  # k1 and a third stage buffer
+            self.ws.k1_phi, self.ws.phi_third = wp.zeros_like(self.ws.phi_star), wp.zeros_like(self.ws.phi_star)
+            self.ws.k1_theta, self.ws.theta_next, self.ws.theta_third = (wp.zeros_like(self.ws.theta_star) for _ in range(3))
         self._views = {}  # id -> (array, its flat view), see flat()
         self._graphs = {}  # (steps, parity at start) -> (CUDA graph, parity after), for self._graph_state
         self._graph_state = None
@@ -250,11 +250,10 @@ class Stepper:
                   device=self.device, block_dim=self.block)
 
     # -- one evaluation of the rates -------------------------------------------------------------
-    def evaluate(self, phi, theta, origin, update, y0=None, k1=None, h=0.0, rate=None, out=None, kernels=None,
-                 summed=True):
+    def evaluate(self, phi, theta, origin, update, y0=None, h=0.0, rate=None, out=None, kernels=None, summed=True):
         """One evaluation of the rates of the state (phi, theta), every quantity from this same state, ending
         in the fused rate-and-update kernel: ``update`` (a ``rates.Update``) says what it writes, from y0 =
-        (phi, theta) at the start of the step and k1 = its first rate, into ``rate`` and ``out``; at the end
+        (phi, theta) at the start of the step, into ``rate`` and ``out``; at the end
         of a step (Euler, Heun's corrector) the new phi goes, moved onto its recentred patch, into y0's phi.
         ``summed``: the current set of lattice sums and the areas are this state's, filled by the previous
         rate kernel or ``prime``; else that set is zero and a standalone tissue_sums fills it first."""
@@ -268,9 +267,9 @@ class Stepper:
             self.launch_per_cell(k.force_and_torque, [phi, theta, origin, *shape, *sums.flat("sums"), self.coefficients,
                                                       s(2 * m.kappa / m.lambda_), s(1 / m.lambda_), s(1 / m.xi)],
                                  [ws.force, ws.torque, *sums.flat("velocity")])
-        self.launch_rate(k, phi, theta, origin, update, y0, k1, h, rate, out)
+        self.launch_rate(k, phi, theta, origin, update, y0, h, rate, out)
 
-    def launch_rate(self, k, phi, theta, origin, update, y0=None, k1=None, h=0.0, rate=None, out=None):
+    def launch_rate(self, k, phi, theta, origin, update, y0=None, h=0.0, rate=None, out=None):
         """The last kernel of an evaluation (``kernels/rates.py``), reading this evaluation's lattice sums;
         one that keeps the buffers (``k.clears``) fills the next set (for an update that writes a state)
         and zeroes the one after, then advances the parity."""
@@ -278,14 +277,13 @@ class Stepper:
         sums, new, old = ws.tissue, ws.following(1), ws.following(2)
         assert update is rates.Update.CORRECT or y0 is None, "only the corrector's y0 differs from its stage input"
         y0_phi, y0_theta = y0 or (phi, theta)
-        k1_phi, k1_theta = k1 or (ws.k1_phi, ws.k1_theta)
         rate_phi, rate_theta = rate or (ws.k2_phi, ws.k2_theta)
         out_phi, out_theta = out or (ws.phi_next, ws.theta_star)
         self.launch_per_cell(
             k.rate_update[update],
-            [phi, origin, self.Lx, self.Ly, ws.area, ws.force, ws.torque, *sums.flat("sums", "velocity"),
+            [phi, theta, origin, self.Lx, self.Ly, ws.area, ws.force, ws.torque, *sums.flat("sums", "velocity"),
              self.coefficients, s(4 * m.mu / m.A0), s(1 / m.A0), s(2 * m.kappa / m.lambda_), s(1 / m.xi),
-             y0_phi, y0_theta, k1_phi, k1_theta, s(h), *self.trig, self.N * self.block],
+             y0_phi, y0_theta, s(h), *self.trig, self.N * self.block],
             [ws.omega, rate_phi, rate_theta, out_phi, out_theta, y0_phi, ws.centre, *new.flat("sums", "sum_phi"),
              *old.arrays()],
         )
@@ -299,9 +297,9 @@ class Stepper:
         phi, theta, origin = state.phi, state.theta, state.origin
         integrator = self.numerics.integrator
         if integrator == "heun":
-            self.evaluate(phi, theta, origin, U.PREDICT, h=dt, rate=(ws.k1_phi, ws.k1_theta), out=(ws.phi_star, ws.theta_star))
-            self.evaluate(ws.phi_star, ws.theta_star, origin, U.CORRECT, y0=(phi, theta), k1=(ws.k1_phi, ws.k1_theta),
-                          h=0.5 * dt, out=(ws.phi_next, theta))
+            self.evaluate(phi, theta, origin, U.PREDICT, h=dt, out=(ws.phi_star, ws.theta_star))
+            self.evaluate(ws.phi_star, ws.theta_star, origin, U.CORRECT, y0=(phi, theta), h=0.5 * dt,
+                          out=(ws.phi_next, theta))
         elif integrator == "euler":
             self.evaluate(phi, theta, origin, U.EULER, h=dt, out=(ws.phi_next, theta))
         else:
@@ -316,7 +314,7 @@ class Stepper:
     def _rkl2_stages(self, phi, theta, origin):
         """The s stages of RKL2; theta is updated in place, the new phi is returned
         (in one of three stage buffers, rotated so that no stage overwrites what it reads). The first
-        evaluation's kernel (PREDICT) sums Y_1 for the second; the later stage states come from
+        evaluation's kernel (STAGE) sums Y_1 for the second; the later stage states come from
         ``stage_update``, so their evaluations sum them standalone (a RATE kernel fills no set: the next one
         stays zero, as it is after the last)."""
         ws, dev, dt, s = self.ws, self.device, self.numerics.dt, self.scalar
@@ -325,7 +323,7 @@ class Stepper:
         bufs_theta = [ws.theta_star, ws.theta_next, ws.theta_third]
         n = phi.size
         # k1 = rates(y_n) and Y_1 = y_n + mu~_1 dt k1
-        self.evaluate(phi, theta, origin, rates.Update.PREDICT, h=mu_t1 * dt, rate=(ws.k1_phi, ws.k1_theta),
+        self.evaluate(phi, theta, origin, rates.Update.STAGE, h=mu_t1 * dt, rate=(ws.k1_phi, ws.k1_theta),
                       out=(bufs_phi[0], bufs_theta[0]))
         prev_phi, prev_theta = phi, theta  # Y_{j-2}
         for j, (mu, nu, mu_t, gamma_t) in enumerate(stages, start=2):
