@@ -7,11 +7,13 @@ import shutil
 
 import numpy as np
 import pytest
+import warp as wp
 
 from warpcell import driver
 from warpcell.checkpoint import load_checkpoint
 from warpcell.errors import SceneError
 from warpcell.scene import apply_overrides, loads_scene, scene_to_toml, validate_scene
+from warpcell.simulation import Simulation
 from warpcell.sweep import (
     Run,
     batch_signature,
@@ -137,7 +139,38 @@ def test_each_resulting_scene_is_validated():
 def test_memory_estimate_matches_benchmarks():
     s = validate_scene({"lattice": {"Lx": 400, "Ly": 400}, "cells": {"N": 896}})  # R 8, lambda 4: P = 41
     per_cell = estimate_run_bytes(s) / 896
-    assert 50e3 < per_cell < 54e3  # docs/BENCHMARKS.md: ~52 KB per cell
+    assert 43e3 < per_cell < 47e3  # docs/BENCHMARKS.md: ~45 KB per cell
+
+
+def _device_bytes(*objects) -> int:
+    """Bytes of the distinct Warp arrays held by ``objects`` and by their attributes, two levels deep."""
+    seen, total = set(), 0
+
+    def visit(o, depth):
+        nonlocal total
+        if isinstance(o, wp.array):
+            if o.ptr not in seen:
+                seen.add(o.ptr)
+                total += o.capacity
+        elif isinstance(o, (list, tuple)):
+            for x in o:
+                visit(x, depth)
+        elif depth < 2 and hasattr(o, "__dict__"):
+            for x in vars(o).values():
+                visit(x, depth + 1)
+
+    for o in objects:
+        visit(o, 0)
+    return total
+
+
+@pytest.mark.parametrize("integrator", ["heun", "rkl2"])
+def test_memory_estimate_counts_what_a_run_allocates(integrator):
+    s = validate_scene({"lattice": {"Lx": 100, "Ly": 100}, "cells": {"N": 56}, "numerics": {"integrator": integrator}})
+    sim = Simulation.seeded(56, 100, 100, driver.params_from_scene(s), device="cpu")
+    sim.step(1)  # the workspace holds all it will: the state, the stepper's buffers and its lattice sums
+    allocated = _device_bytes(sim.state, sim.stepper.ws)
+    assert abs(estimate_run_bytes(s) - allocated) < 0.02 * allocated
 
 
 def test_pack_batches_capacity_signature_order():
