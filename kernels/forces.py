@@ -19,6 +19,7 @@ def build(scalar, terms: Terms, nine_point: bool, P: int, block: int, determinis
     neighbourhood, _, gradient = stencil.build(scalar, nine_point)
     _, pressure = free_energy.build(scalar, terms)
     _, add2 = scatter.build(scalar, deterministic_records > 0)
+    load4, _ = scatter.build_load(scalar)
     vec2 = wp.types.vector(length=2, dtype=scalar)
     vec3 = wp.types.vector(length=3, dtype=scalar)
     vec4 = wp.types.vector(length=4, dtype=scalar)
@@ -59,7 +60,7 @@ def build(scalar, terms: Terms, nine_point: bool, P: int, block: int, determinis
         for j in range(lane, nodes, block):
             k = base + j
             site = lattice_index(x0, y0, row0, r, c, Lx, Ly)
-            q = sums[site]
+            q = load4(sums, site)
             if wp.static(terms.force):
                 g = gradient(neighbourhood(phi, k, r, c, P))
                 if wp.static(terms.repulsion):

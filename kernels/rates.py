@@ -23,7 +23,7 @@ from enum import Enum
 
 import warp as wp
 
-from . import free_energy, patches, stencil, tissue
+from . import free_energy, patches, scatter, stencil, tissue
 from .stencil import cell_and_lane, lattice_index, next_node, patch_node, walk
 from .terms import Terms, launch_bounds, module_options
 
@@ -75,6 +75,7 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
     centre_terms, recentre_cell, shifted = patches.build_centre(scalar)
     clear_sums = tissue.build_clear(scalar, terms)
     add_node = tissue.build_add_node(scalar, terms, records > 0)
+    _, load2 = scatter.build_load(scalar)
     moves = terms.force
     spins = terms.vorticity_torque
     vec4 = wp.types.vector(length=4, dtype=scalar)
@@ -148,7 +149,7 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
                 if wp.static(moves):
                     d = d - (ux * g[0] + uy * g[1])
                 if wp.static(spins):
-                    v = velocity[site]
+                    v = load2(velocity, site)
                     w += v[0] * g[1] - v[1] * g[0]
             if wp.static(update.stores_rate):
                 rate_phi[k] = d
