@@ -7,7 +7,7 @@ import functools
 
 import warp as wp
 
-from . import free_energy, scatter, stencil
+from . import access, free_energy, stencil
 from .stencil import cell_and_lane, lattice_index, next_node, patch_node, walk
 from .terms import Terms, launch_bounds, module_options
 
@@ -18,8 +18,8 @@ def build(scalar, terms: Terms, nine_point: bool, P: int, block: int, determinis
     nodes, dr, dc = walk(P, block)
     neighbourhood, _, gradient = stencil.build(scalar, nine_point)
     _, pressure = free_energy.build(scalar, terms)
-    _, add2 = scatter.build(scalar, deterministic_records > 0)
-    load4, _ = scatter.build_load(scalar)
+    memory = access.build(scalar, deterministic_records > 0)
+    load, load4, add2 = memory.load, memory.load4, memory.add2
     vec2 = wp.types.vector(length=2, dtype=scalar)
     vec3 = wp.types.vector(length=3, dtype=scalar)
     vec4 = wp.types.vector(length=4, dtype=scalar)
@@ -71,7 +71,7 @@ def build(scalar, terms: Terms, nine_point: bool, P: int, block: int, determinis
                     fx += zeta * (q[2] * g[0] + q[3] * g[1])
                     fy += zeta * (q[3] * g[0] - q[2] * g[1])
             if wp.static(terms.torque):
-                tq += phi[k] * (c2 * q[3] - s2 * q[2])
+                tq += load(phi, k) * (c2 * q[3] - s2 * q[2])
             r, c = next_node(r, c, dr, dc, P)
         if wp.static(terms.force or terms.torque):
             total = wp.tile_sum(wp.tile(vec3(fx, fy, tq), preserve_type=True))[0]  # every lane holds the block's sums
@@ -87,7 +87,7 @@ def build(scalar, terms: Terms, nine_point: bool, P: int, block: int, determinis
                 r = r0
                 c = c0
                 for j in range(lane, nodes, block):
-                    p = phi[base + j]
+                    p = load(phi, base + j)
                     site = lattice_index(x0, y0, row0, r, c, Lx, Ly)
                     add2(velocity, site, vec2(p * ux, p * uy))
                     r, c = next_node(r, c, dr, dc, P)

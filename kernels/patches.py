@@ -12,6 +12,7 @@ import functools
 import numpy as np
 import warp as wp
 
+from . import access
 from .stencil import cell_and_lane, next_node, patch_node, wrap, wrap_once
 from .terms import module_options
 
@@ -27,6 +28,7 @@ def trig_table(n: int, scalar, device):
 def build_centre(scalar):
     """centre_terms: a node's contribution to the periodic-mean sums; recentre_cell: origin from the sums;
     shifted: a node of the moved patch."""
+    load2 = access.build(scalar).load2
     vec4 = wp.types.vector(length=4, dtype=scalar)
     vec2 = wp.types.vector(length=2, dtype=scalar)
     two_pi = wp.constant(scalar(6.283185307179586))
@@ -35,8 +37,8 @@ def build_centre(scalar):
     def centre_terms(p: scalar, x: int, y: int, trig_x: wp.array(dtype=vec2), trig_y: wp.array(dtype=vec2)) -> vec4:
         """p cos/sin(2 pi x / Lx) and p cos/sin(2 pi y / Ly) at patch node (x, y) (x < 2 Lx, y < 2 Ly), from
         tables of the lattice's angles (``trig_table``), so a node reads two entries, not four sin/cos."""
-        cx = trig_x[wrap_once(x, trig_x.shape[0])]
-        cy = trig_y[wrap_once(y, trig_y.shape[0])]
+        cx = load2(trig_x, wrap_once(x, trig_x.shape[0]))
+        cy = load2(trig_y, wrap_once(y, trig_y.shape[0]))
         return vec4(p * cx[0], p * cx[1], p * cy[0], p * cy[1])
 
     @wp.func

@@ -23,7 +23,7 @@ from enum import Enum
 
 import warp as wp
 
-from . import free_energy, patches, scatter, stencil, tissue
+from . import access, free_energy, patches, stencil, tissue
 from .stencil import cell_and_lane, lattice_index, next_node, patch_node, walk
 from .terms import Terms, launch_bounds, module_options
 
@@ -75,7 +75,8 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
     centre_terms, recentre_cell, shifted = patches.build_centre(scalar)
     clear_sums = tissue.build_clear(scalar, terms)
     add_node = tissue.build_add_node(scalar, terms, records > 0)
-    _, load2 = scatter.build_load(scalar)
+    memory = access.build(scalar)
+    load, store, load2, load4 = memory.load, memory.store, memory.load2, memory.load4
     moves = terms.force
     spins = terms.vorticity_torque
     vec4 = wp.types.vector(length=4, dtype=scalar)
@@ -143,7 +144,7 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
             k = base + j
             hood = neighbourhood(phi, k, r, c, P)
             site = lattice_index(x0, y0, row0, r, c, Lx, Ly)
-            d = -dF_dphi(hood[0], laplacian(hood), sums[site][0], ch_bulk, ch_grad, area_term, rep_coef)
+            d = -dF_dphi(hood[0], laplacian(hood), load4(sums, site)[0], ch_bulk, ch_grad, area_term, rep_coef)
             if wp.static(moves or spins):
                 g = gradient(hood)
                 if wp.static(moves):
@@ -152,16 +153,16 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
                     v = load2(velocity, site)
                     w += v[0] * g[1] - v[1] * g[0]
             if wp.static(update.stores_rate):
-                rate_phi[k] = d
+                store(rate_phi, k, d)
             new = scalar(0.0)
             if wp.static(update.advances):
                 new = hood[0] + h * d  # y0 is the stage input here (Stepper.launch_rate)
-                out_phi[k] = new
+                store(out_phi, k, new)
             if wp.static(update == Update.CORRECT):
-                new = scalar(0.5) * (y0_phi[k] + hood[0]) + h * d
+                new = scalar(0.5) * (load(y0_phi, k) + hood[0]) + h * d
                 # into y0 itself, in place (only this lane reads y0's node k): the new state where the patch
                 # stays put, as it does in most steps; a patch that moves is shifted from a copy below
-                moved_phi[k] = new
+                store(moved_phi, k, new)
             if wp.static(update.ends_step):
                 com += centre_terms(new, x0 + c, y0 + r, trig_x, trig_y)
             r, c = next_node(r, c, dr, dc, P)
@@ -204,7 +205,7 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
                 in_place = dx == 0 and dy == 0
                 if not in_place:  # the same in every lane, so the barrier below is the whole block's
                     for j in range(lane, nodes, block):
-                        out_phi[base + j] = moved_phi[base + j]
+                        store(out_phi, base + j, load(moved_phi, base + j))
                     wp.tile_sum(wp.tile(dx))  # a block barrier: the copy is complete before the shift reads it
         if wp.static(fills):
             # the new state's tissue sums and area, for the next evaluation: a second pass over the new patch
@@ -218,12 +219,12 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
                 p = scalar(0.0)
                 if wp.static(update.ends_step):
                     if in_place:
-                        p = moved_phi[base + j]  # this lane's own node, written above
+                        p = load(moved_phi, base + j)  # this lane's own node, written above
                     else:
                         p = shifted(out_phi, base, r, c, dx, dy, P)
-                        moved_phi[base + j] = p
+                        store(moved_phi, base + j, p)
                 else:
-                    p = out_phi[base + j]  # this lane's own node, written above
+                    p = load(out_phi, base + j)  # this lane's own node, written above
                 add_node(new_sums, new_sum_phi, lattice_index(ox, oy, row0, r, c, Lx, Ly), p, c2, s2)
                 a += p * p
                 r, c = next_node(r, c, dr, dc, P)

@@ -17,6 +17,8 @@ import functools
 
 import warp as wp
 
+from . import access
+
 
 @wp.func
 def wrap_once(x: int, n: int) -> int:
@@ -75,6 +77,7 @@ def lattice_index(x0: int, y0: int, row0: int, r: int, c: int, Lx: int, Ly: int)
 @functools.cache
 def build(scalar, nine_point: bool):
     """The neighbourhood of a node and the stencils on it, 5-point (default) or 9-point isotropic."""
+    load = access.build(scalar).load
     vec2 = wp.types.vector(length=2, dtype=scalar)
     width = 9 if nine_point else 5
     hood = wp.types.vector(length=width, dtype=scalar)  # centre, e, w, n, s (then ne, nw, se, sw); n = row + 1
@@ -82,7 +85,7 @@ def build(scalar, nine_point: bool):
     @wp.func
     def masked(phi: wp.array(dtype=scalar), k: int, offset: int, inside: bool) -> scalar:
         """phi[k + offset] where that node lies on the patch, else 0 (reading node k, which always does)."""
-        return wp.where(inside, phi[wp.where(inside, k + offset, k)], scalar(0.0))
+        return wp.where(inside, load(phi, wp.where(inside, k + offset, k)), scalar(0.0))
 
     @wp.func
     def neighbourhood(phi: wp.array(dtype=scalar), k: int, r: int, c: int, P: int) -> hood:
@@ -92,7 +95,7 @@ def build(scalar, nine_point: bool):
         n = r < P - 1
         s = r > 0
         h = hood()
-        h[0] = phi[k]
+        h[0] = load(phi, k)
         h[1] = masked(phi, k, 1, e)
         h[2] = masked(phi, k, -1, w)
         h[3] = masked(phi, k, P, n)

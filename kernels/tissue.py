@@ -7,7 +7,7 @@ instead of P^2 contended atomics. On the serial CPU device ``block = 1``: one th
 The patch kernels are built for one P and block (compile-time constants, ``stencil.walk``).
 Patch buffers and lattice fields are flat (``kernels/stencil.py``). The lattice accumulators are
 ``sums`` = (sum phi^2, sum phi^4, Qxx, Qxy) per site, one 4-vector, and ``velocity`` = (vx, vy), so a
-node adds each with one vector reduction (``kernels/scatter.py``); sum phi is for output only.
+node adds each with one vector reduction (``kernels/access.py``); sum phi is for output only.
 
 Inside a time step the tissue sums of a new state are scattered by the rate kernel that writes it
 (``kernels/rates.py``, with the same ``build_add_node``); ``tissue_sums`` here fills them where no rate
@@ -19,7 +19,7 @@ import functools
 
 import warp as wp
 
-from . import free_energy, scatter
+from . import access, free_energy
 from .stencil import cell_and_lane, lattice_index, next_node, patch_node, walk
 from .terms import Terms, launch_bounds, module_options
 
@@ -45,7 +45,7 @@ def build_clear(scalar, terms: Terms):
 def build_add_node(scalar, terms: Terms, deterministic: bool):
     """add_node(sums, sum_phi, site, p, c2, s2): add a node with phi_i = p and (cos, sin) 2 theta_i = (c2, s2)
     into the tissue sums at a site. One function for every kernel that scatters them: the same arithmetic."""
-    add4, _ = scatter.build(scalar, deterministic)
+    add4 = access.build(scalar, deterministic).add4
     vec4 = wp.types.vector(length=4, dtype=scalar)
 
     @wp.func
@@ -66,6 +66,7 @@ def build(scalar, terms: Terms, P: int, block: int, deterministic_records: int =
     clear_sums = build_clear(scalar, terms)
     _, pressure_at = free_energy.build(scalar, terms)
     add_node = build_add_node(scalar, terms, deterministic_records > 0)
+    load = access.build(scalar).load
     vec4 = wp.types.vector(length=4, dtype=scalar)
     vec2 = wp.types.vector(length=2, dtype=scalar)
 
@@ -92,7 +93,7 @@ def build(scalar, terms: Terms, P: int, block: int, deterministic_records: int =
         base = i * nodes
         a = scalar(0.0)
         for j in range(lane, nodes, block):
-            p = phi[base + j]
+            p = load(phi, base + j)
             add_node(sums, sum_phi, lattice_index(x0, y0, row0, r, c, Lx, Ly), p, c2, s2)
             a += p * p
             r, c = next_node(r, c, dr, dc, P)

@@ -35,7 +35,7 @@ def test_every_kernel_compiles_for_sm90(scalar, records, tmp_path):
 
 
 def test_float32_lattice_sums_use_one_vector_reduction_per_node(tmp_path):
-    """kernels/scatter.py: on sm_90, float32 tissue sums and velocities are single red.v4 / red.v2
+    """kernels/access.py: on sm_90, float32 tissue sums and velocities are single red.v4 / red.v2
     instructions, in the standalone tissue sums and in the rate kernels that sum the state they write;
     float64 and deterministic mode keep per-component atomics."""
     fast = _Kernels(wp.float32, Terms(), False, 0, P, CUDA_CELL_BLOCK)
@@ -52,7 +52,7 @@ def test_float32_lattice_sums_use_one_vector_reduction_per_node(tmp_path):
 
 
 def test_float32_lattice_reads_are_single_vector_loads(tmp_path):
-    """kernels/scatter.py ``build_load``: the forces read a site's four tissue sums with one ld.global.v4 and
+    """kernels/access.py ``load4``, ``load2``: the forces read a site's four tissue sums with one ld.global.v4 and
     the rate kernels its velocity with one ld.global.v2 (Warp's own indexing loads component by component)."""
     fast = _Kernels(wp.float32, Terms(), False, 0, P, CUDA_CELL_BLOCK)
     assert "ld.global.v4.f32" in _ptx(fast.force_and_torque, tmp_path / "f")
