@@ -9,8 +9,8 @@ keep Warp's indexing).
 
 The tissue sums (sum phi^2, sum phi^4, Qxx, Qxy) are one float4 field and the tissue velocity one float2
 field, so a node's contribution is one vector. Warp's ``atomic_add`` on a vector makes one float atomic per
-component, and its indexing loads a vector per component; for float32 on CUDA, ``load4``/``load2`` read a
-site with one ``ld.global.v4``/``.v2``, and on Hopper (sm_90) and later ``add4``/``add2`` reduce into it with
+component, and its indexing loads and stores a vector per component; for float32 on CUDA, ``load4``/``load2``
+and ``store4``/``store2`` move a site with one ``ld``/``st.global.v4`` (``.v2``), and on Hopper (sm_90) and later ``add4``/``add2`` reduce into it with
 one ``red.global.add.v4.f32``/``.v2.f32`` (one L2 operation instead of four). float64 and older GPUs add
 component by component; deterministic mode keeps ``atomic_add``, which Warp rewrites into its ordered
 sort-and-reduce.
@@ -32,6 +32,14 @@ _VECTOR_LOAD = """
 #endif
 """
 
+_VECTOR_STORE = """
+#if defined(__CUDA_ARCH__)
+    *reinterpret_cast<float{n}*>(a.data + k) = make_float{n}({fields});
+#else
+    a.data[k] = v;
+#endif
+"""
+
 _RED = """
 #if defined(__CUDA_ARCH__) && (__CUDA_ARCH__ >= 900)
     asm volatile("red.global.add.v{n}.f32 [%0], {{{regs}}};" :: "l"(a.data + k), {values} : "memory");
@@ -44,6 +52,10 @@ _RED = """
 
 def _vector_load(n: int) -> str:
     return _VECTOR_LOAD.format(n=n, fields=", ".join(f"q.{x}" for x in "xyzw"[:n]))
+
+
+def _vector_store(n: int) -> str:
+    return _VECTOR_STORE.format(n=n, fields=", ".join(f"v.c[{j}]" for j in range(n)))
 
 
 def _red(n: int) -> str:
@@ -59,8 +71,8 @@ def _native_load(dtype, snippet: str):
     return load
 
 
-def _native_store(dtype):
-    @wp.func_native("a.data[k] = v;")
+def _native_store(dtype, snippet: str = "a.data[k] = v;"):
+    @wp.func_native(snippet)
     def store(a: wp.array(dtype=dtype), k: int, v: dtype): ...
 
     return store
@@ -82,13 +94,15 @@ def _warp_add(dtype):
 
 
 class Access(NamedTuple):
-    """a[k] (``load``, ``load2``, ``load4``: scalars, 2- and 4-vectors), a[k] = v (``store``) and a[k] += v,
-    atomically (``add2``, ``add4``), for contiguous flat arrays of one scalar type."""
+    """a[k] (``load``, ``load2``, ``load4``: scalars, 2- and 4-vectors), a[k] = v (``store``, ``store2``,
+    ``store4``) and a[k] += v, atomically (``add2``, ``add4``), for contiguous flat arrays of one scalar type."""
 
     load: Callable
     store: Callable
     load2: Callable
     load4: Callable
+    store2: Callable
+    store4: Callable
     add2: Callable
     add4: Callable
 
@@ -100,8 +114,10 @@ def build(scalar, deterministic: bool = False) -> Access:
     single = scalar == wp.float32
     load2 = _native_load(vec2, _vector_load(2) if single else _ELEMENT)
     load4 = _native_load(vec4, _vector_load(4) if single else _ELEMENT)
+    store2 = _native_store(vec2, _vector_store(2)) if single else _native_store(vec2)
+    store4 = _native_store(vec4, _vector_store(4)) if single else _native_store(vec4)
     if single and not deterministic:
         add2, add4 = _native_add(vec2, _red(2)), _native_add(vec4, _red(4))
     else:
         add2, add4 = _warp_add(vec2), _warp_add(vec4)
-    return Access(_native_load(scalar, _ELEMENT), _native_store(scalar), load2, load4, add2, add4)
+    return Access(_native_load(scalar, _ELEMENT), _native_store(scalar), load2, load4, store2, store4, add2, add4)

@@ -28,7 +28,8 @@ def trig_table(n: int, scalar, device):
 def build_centre(scalar):
     """centre_terms: a node's contribution to the periodic-mean sums; recentre_cell: origin from the sums;
     shifted: a node of the moved patch."""
-    load2 = access.build(scalar).load2
+    memory = access.build(scalar)
+    load, load2 = memory.load, memory.load2
     vec4 = wp.types.vector(length=4, dtype=scalar)
     vec2 = wp.types.vector(length=2, dtype=scalar)
     two_pi = wp.constant(scalar(6.283185307179586))
@@ -67,7 +68,7 @@ def build_centre(scalar):
         rs = r + dy
         cs = c + dx
         if rs >= 0 and rs < P and cs >= 0 and cs < P:
-            return src[base + rs * P + cs]
+            return load(src, base + rs * P + cs)
         return scalar(0.0)
 
     return centre_terms, recentre_cell, shifted

@@ -27,16 +27,18 @@ from .terms import Terms, launch_bounds, module_options
 @functools.cache
 def build_clear(scalar, terms: Terms):
     """clear_sums(k, ...): zero, at flat lattice site k, every accumulator this term set uses."""
+    memory = access.build(scalar)
+    store, store2, store4 = memory.store, memory.store2, memory.store4
     vec4 = wp.types.vector(length=4, dtype=scalar)
     vec2 = wp.types.vector(length=2, dtype=scalar)
 
     @wp.func
     def clear_sums(k: int, sums: wp.array(dtype=vec4), sum_phi: wp.array(dtype=scalar), velocity: wp.array(dtype=vec2)):
-        sums[k] = vec4()
+        store4(sums, k, vec4())
         if wp.static(terms.diagnostics):
-            sum_phi[k] = scalar(0.0)
+            store(sum_phi, k, scalar(0.0))
         if wp.static(terms.vorticity_torque):
-            velocity[k] = vec2()
+            store2(velocity, k, vec2())
 
     return clear_sums
 

@@ -97,3 +97,27 @@ def test_the_kernels_compiled_up_front_are_the_ones_a_run_launches(integrator, m
     assert set(launched) <= set(sim.stepper.kernels_launched())
     if integrator == "heun":
         assert set(sim.stepper.kernels.rate_update) == {rates.Update.PREDICT, rates.Update.CORRECT}
+
+
+def _inner_loops(ptx: str):
+    """The bodies of the PTX's innermost loops (Warp wraps a kernel in a grid-stride loop): the lines from a
+    label to a later branch back to it, holding no other loop."""
+    lines = ptx.splitlines()
+    labels = {line.strip()[:-1]: n for n, line in enumerate(lines) if line.startswith("$L") and line.strip().endswith(":")}
+    loops = []
+    for n, line in enumerate(lines):
+        target = line.split("bra")[-1].strip(" \t;.uni") if "bra" in line else None
+        if target in labels and labels[target] < n:
+            loops.append((labels[target], n))
+    return ["\n".join(lines[a:b + 1]) for a, b in loops if not any(a < c and d < b for c, d in loops)]
+
+
+def test_patch_loops_address_nodes_without_strided_index_arithmetic(tmp_path):
+    """kernels/access.py: inside the node loops of the stepping kernels no access multiplies an index by a
+    run-time 64-bit stride (Warp's own indexing does, for every access)."""
+    fast = _Kernels(wp.float32, Terms(), False, 0, P, CUDA_CELL_BLOCK)
+    for kernel in (fast.tissue_sums, fast.force_and_torque, *fast.rate_update.values()):
+        loops = _inner_loops(_ptx(kernel, tmp_path / kernel.key))
+        assert loops, kernel.key
+        for body in loops:
+            assert "mul.lo.s64" not in body, kernel.key
