@@ -9,11 +9,12 @@ keep Warp's indexing).
 
 The tissue sums (sum phi^2, sum phi^4, Qxx, Qxy) are one float4 field and the tissue velocity one float2
 field, so a node's contribution is one vector. Warp's ``atomic_add`` on a vector makes one float atomic per
-component, and its indexing loads and stores a vector per component; for float32 on CUDA, ``load4``/``load2``
-and ``store4``/``store2`` move a site with one ``ld``/``st.global.v4`` (``.v2``), and on Hopper (sm_90) and later ``add4``/``add2`` reduce into it with
-one ``red.global.add.v4.f32``/``.v2.f32`` (one L2 operation instead of four). float64 and older GPUs add
-component by component; deterministic mode keeps ``atomic_add``, which Warp rewrites into its ordered
-sort-and-reduce.
+component; on Hopper (sm_90) and later ``add4``/``add2`` reduce a float32 site with one
+``red.global.add.v4.f32``/``.v2.f32`` (one L2 operation instead of four), and ``store4``/``store2`` clear it
+with one ``st.global.v4``/``.v2``. float64 and older GPUs add component by component; deterministic mode
+keeps ``atomic_add``, which Warp rewrites into its ordered sort-and-reduce. ``load4``/``load2`` read a site
+component by component: one ``ld.global.v4``/``.v2`` per site measured 2-3 % slower on an H100 (session 8,
+docs/BENCHMARKS.md).
 """
 
 import functools
@@ -22,15 +23,6 @@ from typing import Callable, NamedTuple
 import warp as wp
 
 _ELEMENT = "return a.data[k];"
-
-_VECTOR_LOAD = """
-#if defined(__CUDA_ARCH__)
-    const float{n} q = *reinterpret_cast<const float{n}*>(a.data + k);
-    return wp::vec_t<{n}, float>({fields});
-#else
-    return a.data[k];
-#endif
-"""
 
 _VECTOR_STORE = """
 #if defined(__CUDA_ARCH__)
@@ -48,10 +40,6 @@ _RED = """
         wp::atomic_add(&(a.data[k].c[c]), v.c[c]);
 #endif
 """
-
-
-def _vector_load(n: int) -> str:
-    return _VECTOR_LOAD.format(n=n, fields=", ".join(f"q.{x}" for x in "xyzw"[:n]))
 
 
 def _vector_store(n: int) -> str:
@@ -112,8 +100,7 @@ def build(scalar, deterministic: bool = False) -> Access:
     vec2 = wp.types.vector(length=2, dtype=scalar)
     vec4 = wp.types.vector(length=4, dtype=scalar)
     single = scalar == wp.float32
-    load2 = _native_load(vec2, _vector_load(2) if single else _ELEMENT)
-    load4 = _native_load(vec4, _vector_load(4) if single else _ELEMENT)
+    load2, load4 = _native_load(vec2, _ELEMENT), _native_load(vec4, _ELEMENT)
     store2 = _native_store(vec2, _vector_store(2)) if single else _native_store(vec2)
     store4 = _native_store(vec4, _vector_store(4)) if single else _native_store(vec4)
     if single and not deterministic:

@@ -51,15 +51,6 @@ def test_float32_lattice_sums_use_one_vector_reduction_per_node(tmp_path):
             assert "red.global.add.v4" not in _ptx(kernel, where / kernel.key), kernel.key
 
 
-def test_float32_lattice_reads_are_single_vector_loads(tmp_path):
-    """kernels/access.py ``load4``, ``load2``: the forces read a site's four tissue sums with one ld.global.v4 and
-    the rate kernels its velocity with one ld.global.v2 (Warp's own indexing loads component by component)."""
-    fast = _Kernels(wp.float32, Terms(), False, 0, P, CUDA_CELL_BLOCK)
-    assert "ld.global.v4.f32" in _ptx(fast.force_and_torque, tmp_path / "f")
-    for u in (rates.Update.PREDICT, rates.Update.CORRECT):
-        assert "ld.global.v2.f32" in _ptx(fast.rate_update[u], tmp_path / "r" / u.value), u
-
-
 def test_launch_bounds_reach_the_stepping_kernels(tmp_path):
     """``stepper.CUDA_MIN_BLOCKS``: the stepping kernels carry __launch_bounds__(block, min_blocks) (PTX
     .maxntid / .minnctapersm); 0 leaves them unbounded."""
