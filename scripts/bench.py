@@ -143,7 +143,7 @@ def main(argv=None):
     ap.add_argument("--min-blocks", type=int, nargs="+", default=[0],
                     help="blocks per SM the stepping kernels are compiled to fit (CUDA __launch_bounds__; 0: none)")
     ap.add_argument("--block", type=int, nargs="+", default=[None],
-                    help="threads per cell (default: 1 on CPU, warpcell.stepper.CUDA_CELL_BLOCK on CUDA)")
+                    help="threads per cell (default: 1 on CPU, warpcell.stepper.cuda_cell_block on CUDA: 128 or 256 by scene size)")
     args = ap.parse_args(argv)
     dev = resolve_device(args.device)
     bw = copy_bandwidth(dev)

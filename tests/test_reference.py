@@ -69,10 +69,19 @@ def test_block_sizes_agree(active_start, device, monkeypatch):
         pytest.skip("blocks of several lanes need a CUDA device")
     phi, theta = active_start
     out = []
-    for block in (1, 256):
+    for block in (1, 128, 256):
         monkeypatch.setattr(stepper, "CUDA_CELL_BLOCK", block)  # the kernels are compiled for the block width
         sim = warpcell.Simulation.from_fields(phi, theta, ACTIVE, device=device, dtype="float64")
         assert sim.stepper.block == block
         sim.step(10)
         out.append((sim.cell_fields(), sim.theta))
-    assert _rel(out[0][0], out[1][0]) < 1e-12 and _rel(out[0][1], out[1][1]) < 1e-12
+    for fields, theta in out[1:]:
+        assert _rel(out[0][0], fields) < 1e-12 and _rel(out[0][1], theta) < 1e-12
+
+
+def test_cuda_block_width_follows_the_scene_size():
+    """``stepper.cuda_cell_block``: 128 lanes where every cell's block fits one wave (8 per SM), else 256."""
+    assert stepper.cuda_cell_block(896, 132) == 128  # the paper scene on an H100
+    assert stepper.cuda_cell_block(8 * 132, 132) == 128
+    assert stepper.cuda_cell_block(8 * 132 + 1, 132) == 256
+    assert stepper.cuda_cell_block(14336, 132) == 256

@@ -25,7 +25,7 @@ from warpcell.state import State
 from warpcell.transfer import Deferred, HostCopies
 
 
-CUDA_CELL_BLOCK = 256  # threads per cell for the kernels that integrate over a patch
+CUDA_CELL_BLOCK = None  # threads per cell for the kernels that integrate over a patch; None: cuda_cell_block
 CUDA_MIN_BLOCKS = 0  # blocks per SM the stepping kernels must fit (kernels/terms.py launch_bounds); 0: no bound
 GRAPH_STEPS = 10  # steps recorded in one CUDA graph: one graph launch per 10 steps, not per step
 
@@ -34,6 +34,14 @@ GRAPH_STEPS = 10  # steps recorded in one CUDA graph: one graph launch per 10 st
 # compile on a machine's first run)
 UPDATES = {"heun": (rates.Update.PREDICT, rates.Update.CORRECT), "euler": (rates.Update.EULER,),
            "rkl2": (rates.Update.STAGE, rates.Update.RATE)}
+
+
+def cuda_cell_block(cells: int, sm_count: int) -> int:
+    """Threads per cell on CUDA: 128 where one block per cell fits the card in a single wave at 128 lanes
+    (the kernels hold 40-64 registers a thread, so 8 such blocks per SM), else 256. H100, session 8: the
+    896-cell paper scene takes 11 000 steps/s with 128 lanes and 10 000-10 300 with 256; 14 336 cells
+    458 with 128 and 485 with 256 (docs/BENCHMARKS.md)."""
+    return 128 if cells <= 8 * sm_count else 256
 
 
 def cell_coefficients(model: ModelParameters) -> list[float]:
@@ -163,7 +171,7 @@ class Stepper:
         nine = numerics.stencil == "9pt"
         # One block per cell (a single thread per cell on the serial CPU device, where threads are costly). The
         # patch kernels are built for this P and block: set CUDA_CELL_BLOCK before building a stepper to change it.
-        self._block = 1 if device.is_cpu else CUDA_CELL_BLOCK
+        self._block = 1 if device.is_cpu else CUDA_CELL_BLOCK or cuda_cell_block(N, device.sm_count)
         # deterministic mode: each lane of a cell's block makes ceil(P^2 / block) atomic adds per lattice field
         records = -(-P * P // self.block) + 1 if numerics.deterministic else 0
         min_blocks = 0 if device.is_cpu else CUDA_MIN_BLOCKS
