@@ -32,6 +32,7 @@ class Update(Enum):
     """What the rate kernel writes, with y0 the state at the start of the step (the corrector's stage input
     is y*)."""
 
+    OMEGA = "omega"  # only omega_i (output evaluations: the rates themselves are not needed)
     RATE = "rate"  # k = rate (RKL2 combines the stages itself)
     STAGE = "stage"  # k1 = rate and y1 = y0 + h rate (RKL2's first stage)
     PREDICT = "predict"  # y* = y0 + h rate (Heun's predictor; the corrector needs no k1, see CORRECT)
@@ -52,7 +53,7 @@ class Update(Enum):
     @property
     def fills(self) -> bool:
         """Writes a new state, so it can scatter that state's tissue sums for the next evaluation."""
-        return self is not Update.RATE
+        return self not in (Update.OMEGA, Update.RATE)
 
     @property
     def ends_step(self) -> bool:
@@ -65,7 +66,7 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
           min_blocks: int = 0):
     """The fused rate-and-update kernel of one term set and update. ``clear``: the kernel keeps the lattice
     sums' buffers (zeroes the third set; an update that writes a state also scatters that state's sums,
-    ``Update.fills``); without it, it touches no lattice sums (output evaluations, RATE only).
+    ``Update.fills``); without it, it touches no lattice sums (output evaluations: OMEGA or RATE).
     ``records > 0``: deterministic mode (``terms.module_options``), for the scattered sums."""
     fills = update.fills
     assert clear or not fills, "a state-writing update keeps the lattice buffers"
@@ -236,7 +237,7 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
                 omega[i] = w
             if wp.static(update.stores_rate):
                 rate_theta[i] = dt_theta
-            if wp.static(update != Update.RATE):
+            if wp.static(fills):
                 out_theta[i] = theta_new
 
     return rate_update

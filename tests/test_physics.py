@@ -135,7 +135,7 @@ def test_vorticity_torque_has_sign_of_vorticity(device):
     for Omega in (0.01, -0.02):
         # a prescribed flow, read by the last kernel of an evaluation
         ws.tissue.velocity.assign(np.stack([-Omega * (Y - 20.0), Omega * (X - 20.0)], axis=-1))
-        st.launch_rate(st.diagnostic_kernels, sim.state.phi, sim.state.theta, sim.state.origin, Update.RATE)
+        st.launch_rate(st.diagnostic_kernels, sim.state.phi, sim.state.theta, sim.state.origin, Update.OMEGA)
         omega = ws.omega.numpy()[0]
         assert np.sign(omega) == np.sign(Omega)
         np.testing.assert_allclose(omega, 2 * Omega * sim.cell_fields()[0].sum(), rtol=1e-10)

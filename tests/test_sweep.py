@@ -139,7 +139,7 @@ def test_each_resulting_scene_is_validated():
 def test_memory_estimate_matches_benchmarks():
     s = validate_scene({"lattice": {"Lx": 400, "Ly": 400}, "cells": {"N": 896}})  # R 8, lambda 4: P = 41
     per_cell = estimate_run_bytes(s) / 896
-    assert 43e3 < per_cell < 47e3  # docs/BENCHMARKS.md: ~45 KB per cell
+    assert 36e3 < per_cell < 40e3  # docs/BENCHMARKS.md: ~38 KB per cell
 
 
 def _device_bytes(*objects) -> int:

@@ -74,8 +74,8 @@ class _Kernels:
         self.clear_tissue, self.tissue_sums, self.tissue_stress = tissue.build(scalar, terms, P, block, records, min_blocks)
         self.force_and_torque = forces.build(scalar, terms, nine_point, P, block, records, min_blocks)
         # ``updates``: the rate kernels built (default every one); a build that leaves the lattice sums alone
-        # (output) only evaluates rates: no state update
-        updates = updates or (rates.Update if clear else [rates.Update.RATE])
+        # (output) only evaluates omega: no rates, no state update
+        updates = updates or (rates.Update if clear else [rates.Update.OMEGA])
         self.rate_update = {u: rates.build(scalar, terms, nine_point, u, clear, P, block, records, min_blocks)
                             for u in updates}
 
@@ -142,8 +142,8 @@ class Workspace:
         self.ready = None
         self.pressure, self.sxx, self.sxy, self.syy = lattice(), lattice(), lattice(), lattice()  # output only
         self.area, self.force, self.torque, self.omega = cells(), cells(2), cells(), cells()
-        self.k2_phi, self.phi_star, self.phi_next = patches_(), patches_(), patches_()
-        self.k2_theta, self.theta_star = cells(), cells()
+        self.phi_star, self.phi_next = patches_(), patches_()
+        self.theta_star = cells()
         self.centre_sums = cells(4)
         self.centre = cells(2)
         self.shift = wp.zeros((N, 2), dtype=wp.int32, device=device)
@@ -188,9 +188,10 @@ class Stepper:
         # per-cell coefficients and zeta per replica: arrays, so that replicas of a batch may differ in them
         self.coefficients = wp.array(np.tile(cell_coefficients(model), (N, 1)), dtype=scalar, device=device)
         self.replica_zeta = wp.array(np.full(replicas, model.zeta), dtype=scalar, device=device)
-        if numerics.integrator == "rkl2" and not hasattr(self.ws, "phi_third"):  # k1 and a third stage buffer
-            self.ws.k1_phi, self.ws.phi_third = wp.zeros_like(self.ws.phi_star), wp.zeros_like(self.ws.phi_star)
-            self.ws.k1_theta, self.ws.theta_next, self.ws.theta_third = (wp.zeros_like(self.ws.theta_star) for _ in range(3))
+        if numerics.integrator == "rkl2" and not hasattr(self.ws, "phi_third"):  # its rates and a third stage buffer
+            self.ws.k1_phi, self.ws.k2_phi, self.ws.phi_third = (wp.zeros_like(self.ws.phi_star) for _ in range(3))
+            self.ws.k1_theta, self.ws.k2_theta, self.ws.theta_next, self.ws.theta_third = (
+                wp.zeros_like(self.ws.theta_star) for _ in range(4))
         self._views = {}  # id -> (array, its flat view), see flat()
         self._graphs = {}  # (steps, parity at start) -> (CUDA graph, parity after), for self._graph_state
         self._graph_state = None
@@ -284,8 +285,9 @@ class Stepper:
         ws, m, s = self.ws, self.model, self.scalar
         sums, new, old = ws.tissue, ws.following(1), ws.following(2)
         assert update is rates.Update.CORRECT or y0 is None, "only the corrector's y0 differs from its stage input"
+        assert (rate is not None) == update.stores_rate, "an update that stores its rate needs somewhere to put it"
         y0_phi, y0_theta = y0 or (phi, theta)
-        rate_phi, rate_theta = rate or (ws.k2_phi, ws.k2_theta)
+        rate_phi, rate_theta = rate or (None, None)
         out_phi, out_theta = out or (ws.phi_next, ws.theta_star)
         self.launch_per_cell(
             k.rate_update[update],
@@ -386,7 +388,7 @@ class Stepper:
         ws, k = self.ws, self.diagnostic_kernels
         ws.ready = None
         wp.launch(k.clear_tissue, self.rows * self.Lx, [], ws.tissue.arrays(), device=self.device)
-        self.evaluate(state.phi, state.theta, state.origin, rates.Update.RATE, kernels=k, summed=False)
+        self.evaluate(state.phi, state.theta, state.origin, rates.Update.OMEGA, kernels=k, summed=False)
         wp.launch(
             k.tissue_stress,
             self.rows * self.Lx,
