@@ -23,6 +23,7 @@ from typing import Callable, NamedTuple
 import warp as wp
 
 _ELEMENT = "return a.data[k];"
+_STORE = "a.data[k] = v;"
 
 _VECTOR_STORE = """
 #if defined(__CUDA_ARCH__)
@@ -59,18 +60,12 @@ def _native_load(dtype, snippet: str):
     return load
 
 
-def _native_store(dtype, snippet: str = "a.data[k] = v;"):
+def _native_write(dtype, snippet: str):
+    """A store or a reduction of v into a[k]: the same signature, the snippet says which."""
     @wp.func_native(snippet)
-    def store(a: wp.array(dtype=dtype), k: int, v: dtype): ...
+    def write(a: wp.array(dtype=dtype), k: int, v: dtype): ...
 
-    return store
-
-
-def _native_add(dtype, snippet: str):
-    @wp.func_native(snippet)
-    def add(a: wp.array(dtype=dtype), k: int, v: dtype): ...
-
-    return add
+    return write
 
 
 def _warp_add(dtype):
@@ -96,15 +91,25 @@ class Access(NamedTuple):
 
 
 @functools.cache
-def build(scalar, deterministic: bool = False) -> Access:
+def _loads_and_stores(scalar) -> tuple:
+    """One set per scalar type, shared by every kernel build (deterministic mode changes only the reductions)."""
     vec2 = wp.types.vector(length=2, dtype=scalar)
     vec4 = wp.types.vector(length=4, dtype=scalar)
     single = scalar == wp.float32
-    load2, load4 = _native_load(vec2, _ELEMENT), _native_load(vec4, _ELEMENT)
-    store2 = _native_store(vec2, _vector_store(2)) if single else _native_store(vec2)
-    store4 = _native_store(vec4, _vector_store(4)) if single else _native_store(vec4)
-    if single and not deterministic:
-        add2, add4 = _native_add(vec2, _red(2)), _native_add(vec4, _red(4))
-    else:
-        add2, add4 = _warp_add(vec2), _warp_add(vec4)
-    return Access(_native_load(scalar, _ELEMENT), _native_store(scalar), load2, load4, store2, store4, add2, add4)
+    return (_native_load(scalar, _ELEMENT), _native_write(scalar, _STORE),
+            _native_load(vec2, _ELEMENT), _native_load(vec4, _ELEMENT),
+            _native_write(vec2, _vector_store(2) if single else _STORE),
+            _native_write(vec4, _vector_store(4) if single else _STORE))
+
+
+@functools.cache
+def _reductions(scalar, deterministic: bool) -> tuple:
+    vec2 = wp.types.vector(length=2, dtype=scalar)
+    vec4 = wp.types.vector(length=4, dtype=scalar)
+    if scalar == wp.float32 and not deterministic:
+        return _native_write(vec2, _red(2)), _native_write(vec4, _red(4))
+    return _warp_add(vec2), _warp_add(vec4)
+
+
+def build(scalar, deterministic: bool = False) -> Access:
+    return Access(*_loads_and_stores(scalar), *_reductions(scalar, bool(deterministic)))
