@@ -83,6 +83,35 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
     vec4 = wp.types.vector(length=4, dtype=scalar)
     vec2 = wp.types.vector(length=2, dtype=scalar)
 
+    @wp.func
+    def advance_node(k: int, x: int, y: int, centre: scalar, lap: scalar, g: vec2, s2: scalar, v: vec2, y0_k: scalar,
+                     ch_bulk: scalar, ch_grad: scalar, area_term: scalar, rep_coef: scalar, ux: scalar, uy: scalar,
+                     h: scalar, trig_x: wp.array(dtype=vec2), trig_y: wp.array(dtype=vec2),
+                     rate_phi: wp.array(dtype=scalar), out_phi: wp.array(dtype=scalar), moved_phi: wp.array(dtype=scalar)):
+        """Node k at lattice (x, y) from its loaded inputs (stencil centre, Laplacian, gradient, tissue sum phi^2,
+        velocity, y0): its rate and update, stored; returns its omega and centre-of-mass terms."""
+        d = -dF_dphi(centre, lap, s2, ch_bulk, ch_grad, area_term, rep_coef)
+        w = scalar(0.0)
+        if wp.static(moves):
+            d = d - (ux * g[0] + uy * g[1])
+        if wp.static(spins):
+            w = v[0] * g[1] - v[1] * g[0]
+        if wp.static(update.stores_rate):
+            store(rate_phi, k, d)
+        new = scalar(0.0)
+        if wp.static(update.advances):
+            new = centre + h * d  # y0 is the stage input here (Stepper.launch_rate)
+            store(out_phi, k, new)
+        if wp.static(update == Update.CORRECT):
+            new = scalar(0.5) * (y0_k + centre) + h * d
+            # into y0 itself, in place (only this lane reads y0's node k): the new state where the patch
+            # stays put, as it does in most steps; a patch that moves is shifted from a copy below
+            store(moved_phi, k, new)
+        com = vec4()
+        if wp.static(update.ends_step):
+            com = centre_terms(new, x, y, trig_x, trig_y)
+        return w, com
+
     @wp.kernel(module="unique", module_options=module_options(records), launch_bounds=launch_bounds(block, min_blocks))
     def rate_update(
         phi: wp.array(dtype=scalar),
@@ -141,32 +170,44 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
         w = scalar(0.0)  # omega_i
         r = r0
         c = c0
-        for j in range(lane, nodes, block):
-            k = base + j
-            hood = neighbourhood(phi, k, r, c, P)
-            site = lattice_index(x0, y0, row0, r, c, Lx, Ly)
-            d = -dF_dphi(hood[0], laplacian(hood), load4(sums, site)[0], ch_bulk, ch_grad, area_term, rep_coef)
-            if wp.static(moves or spins):
-                g = gradient(hood)
-                if wp.static(moves):
-                    d = d - (ux * g[0] + uy * g[1])
-                if wp.static(spins):
-                    v = load2(velocity, site)
-                    w += v[0] * g[1] - v[1] * g[0]
-            if wp.static(update.stores_rate):
-                store(rate_phi, k, d)
-            new = scalar(0.0)
-            if wp.static(update.advances):
-                new = hood[0] + h * d  # y0 is the stage input here (Stepper.launch_rate)
-                store(out_phi, k, new)
+        # two nodes per iteration, a stride apart, all loads of both before any store: the stores may alias the
+        # loads, so the compiler keeps them in order, and one node's loads alone leave the warps waiting on
+        # memory (Nsight Compute, docs/BENCHMARKS.md session 8); a lane's last node may be alone
+        for j in range(lane, nodes, 2 * block):
+            ka = base + j
+            pair = j + block < nodes
+            rb, cb = next_node(r, c, dr, dc, P)
+            kb = wp.where(pair, ka + block, ka)  # a lone last node reads its own again, not past the patch
+            rb = wp.where(pair, rb, r)
+            cb = wp.where(pair, cb, c)
+            hood_a = neighbourhood(phi, ka, r, c, P)
+            hood_b = neighbourhood(phi, kb, rb, cb, P)
+            site_a = lattice_index(x0, y0, row0, r, c, Lx, Ly)
+            site_b = lattice_index(x0, y0, row0, rb, cb, Lx, Ly)
+            s2_a = load4(sums, site_a)[0]
+            s2_b = load4(sums, site_b)[0]
+            v_a = vec2()
+            v_b = vec2()
+            if wp.static(spins):
+                v_a = load2(velocity, site_a)
+                v_b = load2(velocity, site_b)
+            y0_a = scalar(0.0)
+            y0_b = scalar(0.0)
             if wp.static(update == Update.CORRECT):
-                new = scalar(0.5) * (load(y0_phi, k) + hood[0]) + h * d
-                # into y0 itself, in place (only this lane reads y0's node k): the new state where the patch
-                # stays put, as it does in most steps; a patch that moves is shifted from a copy below
-                store(moved_phi, k, new)
-            if wp.static(update.ends_step):
-                com += centre_terms(new, x0 + c, y0 + r, trig_x, trig_y)
-            r, c = next_node(r, c, dr, dc, P)
+                y0_a = load(y0_phi, ka)
+                y0_b = load(y0_phi, kb)
+            dw, dcom = advance_node(ka, x0 + c, y0 + r, hood_a[0], laplacian(hood_a), gradient(hood_a), s2_a, v_a, y0_a,
+                                    ch_bulk, ch_grad, area_term, rep_coef, ux, uy, h, trig_x, trig_y, rate_phi,
+                                    out_phi, moved_phi)
+            w += dw
+            com += dcom
+            if pair:
+                dw, dcom = advance_node(kb, x0 + cb, y0 + rb, hood_b[0], laplacian(hood_b), gradient(hood_b), s2_b,
+                                        v_b, y0_b, ch_bulk, ch_grad, area_term, rep_coef, ux, uy, h, trig_x, trig_y,
+                                        rate_phi, out_phi, moved_phi)
+                w += dw
+                com += dcom
+            r, c = next_node(rb, cb, dr, dc, P)
         if wp.static(clear):
             # the third set was last read by the previous evaluation: zero it for the next one to fill, site
             # by site over the whole lattice (a patch-node clear would write each site ~P^2 N / L^2 times)
