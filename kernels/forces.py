@@ -86,10 +86,16 @@ def build(scalar, terms: Terms, nine_point: bool, P: int, block: int, determinis
                 uy = total[1] * inv_xi
                 r = r0
                 c = c0
-                for j in range(lane, nodes, block):
-                    p = load(phi, base + j)
-                    site = lattice_index(x0, y0, row0, r, c, Lx, Ly)
-                    add2(velocity, site, vec2(p * ux, p * uy))
-                    r, c = next_node(r, c, dr, dc, P)
+                # two nodes per iteration, both loads before either reduction (which may alias them, so the
+                # compiler keeps them in order): twice the loads in flight; a lane's last node may be alone
+                for j in range(lane, nodes, 2 * block):
+                    pair = j + block < nodes
+                    rb, cb = next_node(r, c, dr, dc, P)
+                    p_a = load(phi, base + j)
+                    p_b = load(phi, base + wp.where(pair, j + block, j))
+                    add2(velocity, lattice_index(x0, y0, row0, r, c, Lx, Ly), vec2(p_a * ux, p_a * uy))
+                    if pair:
+                        add2(velocity, lattice_index(x0, y0, row0, rb, cb, Lx, Ly), vec2(p_b * ux, p_b * uy))
+                    r, c = next_node(rb, cb, dr, dc, P)
 
     return force_and_torque
