@@ -12,6 +12,7 @@ no newer PTX feature (ptxas would then fail, loudly).
 from __future__ import annotations
 
 import argparse
+import itertools
 import re
 import shutil
 import subprocess
@@ -47,21 +48,22 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--patch", type=int, default=45)
     ap.add_argument("--block", type=int, nargs="+", default=[128, 256])
+    ap.add_argument("--min-blocks", type=int, nargs="+", default=[0], help="__launch_bounds__ blocks per SM (stepper.CUDA_MIN_BLOCKS)")
     ap.add_argument("--float64", action="store_true")
     args = ap.parse_args(argv)
     ptxas = shutil.which("ptxas")
     if ptxas is None:
         sys.exit("no ptxas on PATH: install the CUDA toolkit (its compiler, not a driver) to count registers")
     scalar = wp.float64 if args.float64 else wp.float32
-    print(f"{'lanes':>5}  {'kernel':<10} {'registers':>9}  spill bytes")
+    print(f"{'lanes':>5} {'min blocks':>10}  {'kernel':<10} {'registers':>9}  spill bytes")
     with tempfile.TemporaryDirectory() as tmp:
-        for block in args.block:
-            ks = _Kernels(scalar, Terms(), False, 0, args.patch, block)
+        for block, min_blocks in itertools.product(args.block, args.min_blocks):
+            ks = _Kernels(scalar, Terms(), False, 0, args.patch, block, min_blocks=min_blocks)
             named = [("forces", ks.force_and_torque), ("predictor", ks.rate_update[rates.Update.PREDICT]),
                      ("corrector", ks.rate_update[rates.Update.CORRECT])]
             for name, kernel in named:
-                regs, spills = usage(kernel, ptxas, Path(tmp) / f"{block}-{name}")
-                print(f"{block:>5}  {name:<10} {regs:>9}  {spills}")
+                regs, spills = usage(kernel, ptxas, Path(tmp) / f"{block}-{min_blocks}-{name}")
+                print(f"{block:>5} {min_blocks:>10}  {name:<10} {regs:>9}  {spills}")
 
 
 if __name__ == "__main__":

@@ -2,6 +2,10 @@
 CUDA source to PTX on the CPU machine, so a kernel that only the CUDA compiler would reject fails CI,
 not the first GPU run."""
 
+import importlib.util
+import shutil
+from pathlib import Path
+
 import pytest
 import warp as wp
 
@@ -113,3 +117,17 @@ def test_patch_loops_address_nodes_without_strided_index_arithmetic(tmp_path):
         assert loops, kernel.key
         for body in loops:
             assert "mul.lo.s64" not in body, kernel.key
+
+
+@pytest.mark.skipif(shutil.which("ptxas") is None, reason="needs the CUDA toolkit's ptxas (scripts/kernel_registers.py)")
+def test_stepping_kernels_fit_eight_blocks_of_128_lanes_per_sm(tmp_path):
+    """``stepper.cuda_cell_block`` gives 128 lanes per cell where the cells fit eight blocks per SM: that holds
+    only while no stepping kernel needs more than 65536 / (8 * 128) = 64 registers a thread. Assembled for sm_90
+    by ptxas (whose counts equal Nsight Compute's on the H100), float32, the paper preset's patch, without spills."""
+    spec = importlib.util.spec_from_file_location("kernel_registers", Path(__file__).parents[1] / "scripts" / "kernel_registers.py")
+    kernel_registers = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(kernel_registers)
+    ks = _Kernels(wp.float32, Terms(), False, 0, P, 128)
+    for kernel in (ks.force_and_torque, *ks.rate_update.values()):
+        registers, spills = kernel_registers.usage(kernel, shutil.which("ptxas"), tmp_path / kernel.key)
+        assert registers <= 64 and spills == 0, (kernel.key, registers, spills)
