@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import itertools
 import math
 import time
 
@@ -69,7 +70,7 @@ def kernel_profile(sim, steps: int = 5) -> None:
 
 def bench(n_cells: int, device: str, steps: int, precision: str, integrator: str, block: int | None = None,
           deterministic: bool = False, profile: bool = False, max_seconds: float = 10.0, patch: int | None = None,
-          sync_every: int = 10, min_blocks: int = 0):
+          sync_every: int = 10, min_blocks: int = 0, lanes: dict[str, int] | None = None):
     L = int(round(400 * math.sqrt(n_cells / 896)))
     params = {**PAPER, "precision": precision, "integrator": integrator, "deterministic": deterministic}
     if patch is not None:
@@ -77,6 +78,7 @@ def bench(n_cells: int, device: str, steps: int, precision: str, integrator: str
     init = "random" if n_cells <= RANDOM_MAX else "triangular"  # random placement is O(N^2)
     warpcell.stepper.CUDA_CELL_BLOCK = block or DEFAULT_BLOCK  # the kernels are compiled for the block width
     warpcell.stepper.CUDA_MIN_BLOCKS = min_blocks  # and their launch bounds
+    warpcell.stepper.CUDA_LANES = lanes or {}  # and single kernels' own widths
     sim = warpcell.Simulation.seeded(n_cells, L, L, params, init=init, seed=1, device=device)
     sim.relax(1.0)  # compiles the passive kernels and smooths the sharp discs
     sim.step(sim.numerics.check_every)  # compiles the active kernels, records the CUDA graph
@@ -97,10 +99,24 @@ def bench(n_cells: int, device: str, steps: int, precision: str, integrator: str
     sps = steps / elapsed
     nbytes = min_bytes_per_step(n_cells, P, L, 4 if precision == "float32" else 8, evals)
     return dict(cells=n_cells, L=L, P=P, init=init, device=str(sim.device), precision=precision, integrator=integrator,
-                block=sim.stepper.block, min_blocks=min_blocks, deterministic=deterministic,
+                block=sim.stepper.block, lanes=format_lanes(lanes if sim.device.is_cuda else None), min_blocks=min_blocks, deterministic=deterministic,
                 steps=steps, seconds=elapsed, steps_per_s=sps, evals_per_s=sps * evals,
                 node_evals_per_s=sps * evals * n_cells * P * P, min_GB_per_step=nbytes / 1e9,
                 achieved_GBps=nbytes * sps / 1e9, time_units_per_s=sps * sim.numerics.dt)
+
+
+def parse_lanes(text: str) -> dict[str, int]:
+    """'forces=224,predict=160' -> {'forces': 224, 'predict': 160}; '-' -> {} (every kernel at --block's width)."""
+    if text == "-":
+        return {}
+    try:
+        return {name: int(width) for name, width in (item.split("=") for item in text.split(","))}
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected kernel=lanes[,kernel=lanes...], e.g. forces=224,predict=160")
+
+
+def format_lanes(lanes: dict[str, int] | None) -> str:
+    return ",".join(f"{k}={v}" for k, v in (lanes or {}).items()) or "-"
 
 
 def bench_replicas(n_replicas: int, device: str, steps: int, precision: str, integrator: str):
@@ -144,6 +160,9 @@ def main(argv=None):
                     help="blocks per SM the stepping kernels are compiled to fit (CUDA __launch_bounds__; 0: none)")
     ap.add_argument("--block", type=int, nargs="+", default=[None],
                     help="threads per cell (default: 1 on CPU, warpcell.stepper.cuda_cell_block on CUDA: 128 or 256 by scene size)")
+    ap.add_argument("--lanes", type=parse_lanes, nargs="+", default=[{}],
+                    help="kernels at widths of their own (warpcell.stepper.CUDA_LANES), one set per run: "
+                         "'forces=224,predict=160'; '-' for none")
     args = ap.parse_args(argv)
     dev = resolve_device(args.device)
     bw = copy_bandwidth(dev)
@@ -152,12 +171,12 @@ def main(argv=None):
     modes = args.block
     determinism = {"off": [False], "on": [True], "both": [False, True]}[args.deterministic]
     for n in args.cells:
-        for mode, det, mb in [(m, d, b) for m in modes for d in determinism for b in args.min_blocks]:
+        for mode, det, mb, lanes in itertools.product(modes, determinism, args.min_blocks, args.lanes):
             r = bench(n, args.device, args.steps, args.precision, args.integrator, mode, det, args.profile, args.max_seconds,
-                      args.patch, args.sync_every, mb)
+                      args.patch, args.sync_every, mb, lanes)
             r["roofline_fraction"] = r["achieved_GBps"] * 1e9 / bw
             rows.append(r)
-            print(f"N={r['cells']:>8} L={r['L']:>6} P={r['P']} block={r['block']} min-blocks={r['min_blocks']} det={int(r['deterministic'])} steps/s={r['steps_per_s']:10.1f} "
+            print(f"N={r['cells']:>8} L={r['L']:>6} P={r['P']} block={r['block']} lanes={r['lanes']} min-blocks={r['min_blocks']} det={int(r['deterministic'])} steps/s={r['steps_per_s']:10.1f} "
                   f"node-evals/s={r['node_evals_per_s']:.3e} GB/s={r['achieved_GBps']:8.1f} "
                   f"({100 * r['roofline_fraction']:.1f}% of copy) time-units/s={r['time_units_per_s']:.1f}", flush=True)
     if args.replicas:

@@ -6,7 +6,8 @@
 # Knobs (environment): NO_TESTS, NO_BENCH, TEST_TIMEOUT, CELLS, STEPS, BENCH_ARGS (e.g. "--sync-every 250"), DET (off|on|both), PROFILE, BLOCK, PATCH,
 # RESTART (t_run of scripts/restart_identity.py), PAPER_RUN (PAPER_ARGS: extra CLI arguments, PAPER_TAG: log name),
 # TIMING (scripts/output_cost.py and scripts/run_timing.py on the paper scene), REPLICAS, BIG_CELLS, BLOCK_SWEEP,
-# NCU (cell counts: Nsight Compute report of one step's kernels, scripts/profile_step.py).
+# NCU (cell counts: Nsight Compute report of one step's kernels, scripts/profile_step.py),
+# LANES_SWEEP (sets of kernels at widths of their own, bench.py --lanes: e.g. "- forces=224 forces=224,predict=160").
 set -o pipefail
 OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"
 rm -rf /tmp/pkg && mkdir -p /tmp/pkg && cp -r warpcell tests scripts pyproject.toml /tmp/pkg/ && cp -r kernels /tmp/pkg/warpcell/kernels
@@ -38,6 +39,7 @@ fi
 [ -z "$REPLICAS" ] || bench --cells --replicas "$REPLICAS" 2>&1 | tee "$OUT/replicas.log"
 [ -z "$BIG_CELLS" ] || bench --cells $BIG_CELLS ${PROFILE:+--profile} --max-seconds 5 --csv "$OUT/bench_big.csv" 2>&1 | tee "$OUT/bench_big.log"
 [ -z "$BLOCK_SWEEP" ] || bench --cells 896 14336 --block $BLOCK_SWEEP --csv "$OUT/bench_block.csv" 2>&1 | tee "$OUT/bench_block.log"
+[ -z "$LANES_SWEEP" ] || bench --cells 896 14336 --lanes $LANES_SWEEP --csv "$OUT/bench_lanes.csv" 2>&1 | tee "$OUT/bench_lanes.log"
 for n in $NCU; do  # per-kernel hardware counters: occupancy, registers, throughput, stall reasons
   ncu --profile-from-start off --clock-control none --section SpeedOfLight --section Occupancy --section LaunchStats \
     --section WarpStateStats --section SchedulerStats --section MemoryWorkloadAnalysis --section ComputeWorkloadAnalysis \

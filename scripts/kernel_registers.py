@@ -58,7 +58,7 @@ def main(argv=None):
     print(f"{'lanes':>5} {'min blocks':>10}  {'kernel':<10} {'registers':>9}  spill bytes")
     with tempfile.TemporaryDirectory() as tmp:
         for block, min_blocks in itertools.product(args.block, args.min_blocks):
-            ks = _Kernels(scalar, Terms(), False, 0, args.patch, block, min_blocks=min_blocks)
+            ks = _Kernels(scalar, Terms(), False, False, args.patch, block, min_blocks=min_blocks)
             named = [("forces", ks.force_and_torque), ("predictor", ks.rate_update[rates.Update.PREDICT]),
                      ("corrector", ks.rate_update[rates.Update.CORRECT])]
             for name, kernel in named:

@@ -17,11 +17,11 @@ P = 45  # the paper preset's patch
 BLOCK = 256  # lanes per cell (warpcell.stepper.cuda_cell_block: 128 or 256)
 
 
-def _builds(scalar, records):
+def _builds(scalar, deterministic):
     for terms in (Terms(), Terms(diagnostics=True), Terms(active=False, alignment=False, vorticity=False)):
-        ks = _Kernels(scalar, terms, False, records, P, BLOCK, clear=not terms.diagnostics)
+        ks = _Kernels(scalar, terms, False, deterministic, P, BLOCK, clear=not terms.diagnostics)
         yield from ks.all()
-    yield from _Kernels(scalar, Terms(), True, records, P, BLOCK).all()  # the 9-point stencil
+    yield from _Kernels(scalar, Terms(), True, deterministic, P, BLOCK).all()  # the 9-point stencil
     yield from patches.build(scalar)
     yield rates.build_stage_update(scalar)
     yield checks.build(scalar)
@@ -33,9 +33,9 @@ def _ptx(kernel, tmp_path) -> str:
 
 
 @pytest.mark.parametrize("scalar", [wp.float32, wp.float64])
-@pytest.mark.parametrize("records", [0, 8], ids=["default", "deterministic"])
-def test_every_kernel_compiles_for_sm90(scalar, records, tmp_path):
-    for kernel in _builds(scalar, records):
+@pytest.mark.parametrize("deterministic", [False, True], ids=["default", "deterministic"])
+def test_every_kernel_compiles_for_sm90(scalar, deterministic, tmp_path):
+    for kernel in _builds(scalar, deterministic):
         assert ".entry" in _ptx(kernel, tmp_path / kernel.key), kernel.key
 
 
@@ -43,14 +43,14 @@ def test_float32_lattice_sums_use_one_vector_reduction_per_node(tmp_path):
     """kernels/access.py: on sm_90, float32 tissue sums and velocities are single red.v4 / red.v2
     instructions, in the standalone tissue sums and in the rate kernels that sum the state they write;
     float64 and deterministic mode keep per-component atomics."""
-    fast = _Kernels(wp.float32, Terms(), False, 0, P, BLOCK)
+    fast = _Kernels(wp.float32, Terms(), False, False, P, BLOCK)
     fills = [u for u in rates.Update if u.fills]
     assert "red.global.add.v4.f32" in _ptx(fast.tissue_sums, tmp_path / "a")
     assert "red.global.add.v2.f32" in _ptx(fast.force_and_torque, tmp_path / "b")
     for u in fills:
         assert "red.global.add.v4.f32" in _ptx(fast.rate_update[u], tmp_path / "r" / u.value), u
     assert "red.global.add" not in _ptx(fast.rate_update[rates.Update.RATE], tmp_path / "r" / "rate")
-    for other in (_Kernels(wp.float64, Terms(), False, 0, P, BLOCK), _Kernels(wp.float32, Terms(), False, 8, P, BLOCK)):
+    for other in (_Kernels(wp.float64, Terms(), False, False, P, BLOCK), _Kernels(wp.float32, Terms(), False, True, P, BLOCK)):
         where = tmp_path / "c" / str(id(other))
         for kernel in [other.tissue_sums] + [other.rate_update[u] for u in fills]:
             assert "red.global.add.v4" not in _ptx(kernel, where / kernel.key), kernel.key
@@ -59,11 +59,11 @@ def test_float32_lattice_sums_use_one_vector_reduction_per_node(tmp_path):
 def test_launch_bounds_reach_the_stepping_kernels(tmp_path):
     """``stepper.CUDA_MIN_BLOCKS``: the stepping kernels carry __launch_bounds__(block, min_blocks) (PTX
     .maxntid / .minnctapersm); 0 leaves them unbounded."""
-    bounded = _Kernels(wp.float32, Terms(), False, 0, P, BLOCK, min_blocks=7)
+    bounded = _Kernels(wp.float32, Terms(), False, False, P, BLOCK, min_blocks=7)
     for kernel in (bounded.tissue_sums, bounded.force_and_torque, *bounded.rate_update.values()):
         ptx = _ptx(kernel, tmp_path / "b" / kernel.key)
         assert f".maxntid {BLOCK}" in ptx and ".minnctapersm 7" in ptx, kernel.key
-    free = _Kernels(wp.float32, Terms(), False, 0, P, BLOCK)
+    free = _Kernels(wp.float32, Terms(), False, False, P, BLOCK)
     assert ".minnctapersm" not in _ptx(free.force_and_torque, tmp_path / "f")
 
 
@@ -111,7 +111,7 @@ def _inner_loops(ptx: str):
 def test_patch_loops_address_nodes_without_strided_index_arithmetic(tmp_path):
     """kernels/access.py: inside the node loops of the stepping kernels no access multiplies an index by a
     run-time 64-bit stride (Warp's own indexing does, for every access)."""
-    fast = _Kernels(wp.float32, Terms(), False, 0, P, BLOCK)
+    fast = _Kernels(wp.float32, Terms(), False, False, P, BLOCK)
     for kernel in (fast.tissue_sums, fast.force_and_torque, *fast.rate_update.values()):
         loops = _inner_loops(_ptx(kernel, tmp_path / kernel.key))
         assert loops, kernel.key
@@ -127,7 +127,20 @@ def test_stepping_kernels_fit_eight_blocks_of_128_lanes_per_sm(tmp_path):
     spec = importlib.util.spec_from_file_location("kernel_registers", Path(__file__).parents[1] / "scripts" / "kernel_registers.py")
     kernel_registers = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(kernel_registers)
-    ks = _Kernels(wp.float32, Terms(), False, 0, P, 128)
+    ks = _Kernels(wp.float32, Terms(), False, False, P, 128)
     for kernel in (ks.force_and_torque, *ks.rate_update.values()):
         registers, spills = kernel_registers.usage(kernel, shutil.which("ptxas"), tmp_path / kernel.key)
         assert registers <= 64 and spills == 0, (kernel.key, registers, spills)
+
+
+def test_kernels_with_lanes_of_their_own_are_compiled_for_them(tmp_path):
+    """``stepper.CUDA_LANES``: a kernel named there is built for its own width (its launch bounds say so),
+    the others for the block's."""
+    ks = _Kernels(wp.float32, Terms(), False, False, P, BLOCK, min_blocks=4, lanes={"forces": 224, "predict": 160})
+    widths = {ks.force_and_torque: 224, ks.rate_update[rates.Update.PREDICT]: 160,
+              ks.rate_update[rates.Update.CORRECT]: BLOCK, ks.tissue_sums: BLOCK}
+    for kernel, width in widths.items():
+        assert ks.lanes[kernel] == width
+        assert f".maxntid {width}," in _ptx(kernel, tmp_path / kernel.key), kernel.key
+    with pytest.raises(ValueError, match="unknown kernels \\['force'\\]"):
+        _Kernels(wp.float32, Terms(), False, False, P, BLOCK, lanes={"force": 224})

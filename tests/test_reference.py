@@ -63,16 +63,20 @@ def test_zero_coefficients_compile_out_and_agree(active_start, device):
 
 
 def test_block_sizes_agree(active_start, device, monkeypatch):
-    """One thread per cell (the CPU layout) or blocks of lanes striding over the patch (CUDA): the same equations.
+    """One thread per cell (the CPU layout) or blocks of lanes striding over the patch (CUDA), some kernels at
+    widths of their own or not: the same equations.
     Only on CUDA: Warp's CPU device runs each thread as its own block, so lanes there cannot share a tile."""
     if not device.startswith("cuda"):
         pytest.skip("blocks of several lanes need a CUDA device")
     phi, theta = active_start
     out = []
-    for block in (1, 128, 256):
+    own = {"forces": 224, "predict": 160, "correct": 192}  # kernels with widths of their own (stepper.CUDA_LANES)
+    for block, lanes in ((1, {}), (128, {}), (256, {}), (128, own)):
         monkeypatch.setattr(stepper, "CUDA_CELL_BLOCK", block)  # the kernels are compiled for the block width
+        monkeypatch.setattr(stepper, "CUDA_LANES", lanes)
         sim = warpcell.Simulation.from_fields(phi, theta, ACTIVE, device=device, dtype="float64")
         assert sim.stepper.block == block
+        assert sim.stepper.lanes(sim.stepper.kernels.force_and_torque) == lanes.get("forces", block)
         sim.step(10)
         out.append((sim.cell_fields(), sim.theta))
     for fields, theta in out[1:]:

@@ -26,6 +26,9 @@ from warpcell.transfer import Deferred, HostCopies
 
 
 CUDA_CELL_BLOCK = None  # threads per cell for the kernels that integrate over a patch; None: cuda_cell_block
+# threads per cell of single kernels ("forces", "sums" or a rates.Update value such as "predict"), where they
+# differ from CUDA_CELL_BLOCK's: the kernels hold 40-64 registers, so each fills the SMs at its own width
+CUDA_LANES: dict[str, int] = {}
 CUDA_MIN_BLOCKS = 0  # blocks per SM the stepping kernels must fit (kernels/terms.py launch_bounds); 0: no bound
 GRAPH_STEPS = 10  # steps recorded in one CUDA graph: one graph launch per 10 steps, not per step
 
@@ -68,16 +71,29 @@ class _Kernels:
     """One specialised build of every stage of an evaluation for a term set, stencil, scalar type, patch side
     P and block width (compile-time constants: the patch walk's trip counts, strides and bounds fold away)."""
 
-    def __init__(self, scalar, terms, nine_point: bool, records: int, P: int, block: int, clear: bool = True,
-                 min_blocks: int = 0, updates=None):
+    def __init__(self, scalar, terms, nine_point: bool, deterministic: bool, P: int, block: int, clear: bool = True,
+                 min_blocks: int = 0, updates=None, lanes: dict[str, int] | None = None):
         self.terms, self.clears = terms, clear
-        self.clear_tissue, self.tissue_sums, self.tissue_stress = tissue.build(scalar, terms, P, block, records, min_blocks)
-        self.force_and_torque = forces.build(scalar, terms, nine_point, P, block, records, min_blocks)
+        names = ["sums", "forces", *(u.value for u in rates.Update)]
+        if set(lanes or {}) - set(names):
+            raise ValueError(f"lanes for unknown kernels {sorted(set(lanes) - set(names))}: name some of {names}")
+        widths = {name: (lanes or {}).get(name, block) for name in names}
+
+        def fit(name):
+            """(lanes, records) of a kernel: in deterministic mode each lane makes ceil(P^2 / lanes) atomic adds
+            per lattice field"""
+            return widths[name], (-(-P * P // widths[name]) + 1 if deterministic else 0)
+
+        self.clear_tissue, self.tissue_sums, self.tissue_stress = tissue.build(scalar, terms, P, *fit("sums"), min_blocks)
+        self.force_and_torque = forces.build(scalar, terms, nine_point, P, *fit("forces"), min_blocks)
         # ``updates``: the rate kernels built (default every one); a build that leaves the lattice sums alone
         # (output) only evaluates omega: no rates, no state update
         updates = updates or (rates.Update if clear else [rates.Update.OMEGA])
-        self.rate_update = {u: rates.build(scalar, terms, nine_point, u, clear, P, block, records, min_blocks)
+        self.rate_update = {u: rates.build(scalar, terms, nine_point, u, clear, P, *fit(u.value), min_blocks)
                             for u in updates}
+        self.lanes = {self.tissue_sums: widths["sums"], self.tissue_stress: widths["sums"],
+                      self.force_and_torque: widths["forces"],
+                      **{k: widths[u.value] for u, k in self.rate_update.items()}}
 
     def all(self):
         return [v for v in vars(self).values() if isinstance(v, wp.Kernel)] + list(self.rate_update.values())
@@ -172,14 +188,15 @@ class Stepper:
         # One block per cell (a single thread per cell on the serial CPU device, where threads are costly). The
         # patch kernels are built for this P and block: set CUDA_CELL_BLOCK before building a stepper to change it.
         self._block = 1 if device.is_cpu else CUDA_CELL_BLOCK or cuda_cell_block(N, device.sm_count)
-        # deterministic mode: each lane of a cell's block makes ceil(P^2 / block) atomic adds per lattice field
-        records = -(-P * P // self.block) + 1 if numerics.deterministic else 0
         min_blocks = 0 if device.is_cpu else CUDA_MIN_BLOCKS
-        self.kernels = _Kernels(scalar, model.terms(), nine, records, P, self.block, min_blocks=min_blocks,
-                                updates=UPDATES[numerics.integrator])
+        lanes = {} if device.is_cpu else CUDA_LANES
+        det = numerics.deterministic
+        self.kernels = _Kernels(scalar, model.terms(), nine, det, P, self.block, min_blocks=min_blocks,
+                                updates=UPDATES[numerics.integrator], lanes=lanes)
         # output evaluations leave the lattice sums in place for the caller to read
-        self.diagnostic_kernels = _Kernels(scalar, model.terms(diagnostics=True), nine, records, P, self.block,
-                                           clear=False)
+        self.diagnostic_kernels = _Kernels(scalar, model.terms(diagnostics=True), nine, det, P, self.block,
+                                           clear=False, lanes=lanes)
+        self._lanes = {**self.kernels.lanes, **self.diagnostic_kernels.lanes}
         self.stage_update = rates.build_stage_update(scalar)
         self.centre_sums, self.recentre, self.shift_patches = patches.build(scalar)
         self.trig = [patches.trig_table(Lx, scalar, device), patches.trig_table(Ly, scalar, device)]
@@ -249,14 +266,19 @@ class Stepper:
             hit = self._views[id(a)] = (a, a.flatten())
         return hit[1]
 
+    def lanes(self, kernel) -> int:
+        """Threads per cell of a patch kernel: its own width (``CUDA_LANES``) or ``self.block``."""
+        return self._lanes.get(kernel, self.block)
+
     def launch_per_cell(self, kernel, inputs, outputs):
-        """Launch a patch kernel: one block of ``self.block`` lanes per cell, striding over its patch nodes.
-        Patch buffers (N, P, P) go in flat (``kernels/stencil.py``)."""
+        """Launch a patch kernel: one block of ``self.lanes(kernel)`` lanes per cell, striding over its patch
+        nodes. Patch buffers (N, P, P) go in flat (``kernels/stencil.py``)."""
         def arg(a):
             return self.flat(a) if isinstance(a, wp.array) and a.ndim == 3 else a
 
-        wp.launch(kernel, self.N * self.block, [arg(a) for a in inputs], [arg(a) for a in outputs],
-                  device=self.device, block_dim=self.block)
+        block = self.lanes(kernel)
+        wp.launch(kernel, self.N * block, [arg(a) for a in inputs], [arg(a) for a in outputs],
+                  device=self.device, block_dim=block)
 
     # -- one evaluation of the rates -------------------------------------------------------------
     def evaluate(self, phi, theta, origin, update, y0=None, h=0.0, rate=None, out=None, kernels=None, summed=True):
@@ -293,7 +315,7 @@ class Stepper:
             k.rate_update[update],
             [phi, theta, origin, self.Lx, self.Ly, ws.area, ws.force, ws.torque, *sums.flat("sums", "velocity"),
              self.coefficients, s(4 * m.mu / m.A0), s(1 / m.A0), s(2 * m.kappa / m.lambda_), s(1 / m.xi),
-             y0_phi, y0_theta, s(h), *self.trig, self.N * self.block],
+             y0_phi, y0_theta, s(h), *self.trig, self.N * self.lanes(k.rate_update[update])],
             [ws.omega, rate_phi, rate_theta, out_phi, out_theta, y0_phi, ws.centre, *new.flat("sums", "sum_phi"),
              *old.arrays()],
         )
