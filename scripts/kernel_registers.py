@@ -1,7 +1,12 @@
 """Registers and spills per thread of the stepping kernels on a Hopper GPU (sm_90), without a GPU:
 Warp's NVRTC writes their PTX and the CUDA toolkit's ``ptxas`` assembles it.
 
-    python scripts/kernel_registers.py            # paper preset: float32, P = 45, 128 and 256 lanes
+    python scripts/kernel_registers.py                   # paper preset: float32, P = 45, 128 and 256 lanes
+    python scripts/kernel_registers.py --memory-order    # and each loop's global loads, stores, reductions
+
+``--memory-order`` disassembles the kernels (``nvdisasm`` on PATH: the CUDA toolkit, or the ``nvidia-cuda-nvdisasm``
+wheel) and prints, per loop of the machine code, its global loads (L), stores (S) and reductions (R) in issue order:
+how many loads a warp has in flight before it waits (the latency-bound kernels of session 8's Nsight profile).
 
 Registers decide how many blocks an SM holds (docs/BENCHMARKS.md, session 9: these counts equal Nsight Compute's
 on the H100), so a kernel change's register cost can be checked before a GPU call. A ptxas older than Warp's NVRTC
@@ -29,12 +34,12 @@ from warpcell.kernels.terms import Terms  # noqa: E402
 from warpcell.stepper import _Kernels  # noqa: E402
 
 
-def usage(kernel, ptxas: str, where: Path) -> tuple[int, int]:
-    """(registers, spill-store bytes) of one kernel."""
+def usage(kernel, ptxas: str, where: Path, cubin: Path | None = None) -> tuple[int, int]:
+    """(registers, spill-store bytes) of one kernel; its machine code into ``cubin`` if given."""
     path = Path(wp.compile_aot_module(kernel.module, arch=90, module_dir=str(where), use_ptx=True)[0])
     path.write_bytes(path.read_bytes().rstrip(b"\0"))  # NVRTC's PTX ends in a NUL that ptxas reads as text
     for _ in range(2):
-        out = subprocess.run([ptxas, "-arch=sm_90", "-v", str(path), "-o", "/dev/null"], capture_output=True, text=True)
+        out = subprocess.run([ptxas, "-arch=sm_90", "-v", str(path), "-o", str(cubin or "/dev/null")], capture_output=True, text=True)
         older = re.search(r"current version is '(\S+)'", out.stderr)
         if not older:
             break
@@ -44,16 +49,40 @@ def usage(kernel, ptxas: str, where: Path) -> tuple[int, int]:
     return int(re.search(r"Used (\d+) registers", out.stderr)[1]), int(re.search(r"(\d+) bytes spill stores", out.stderr)[1])
 
 
+def memory_order(cubin: Path) -> list[str]:
+    """Per loop of the machine code (a branch back to an earlier label), its LDG / STG / RED as L / S / R."""
+    lines = subprocess.run(["nvdisasm", "-c", str(cubin)], capture_output=True, text=True, check=True).stdout.splitlines()
+    labels, code = {}, []
+    for line in lines:
+        if label := re.match(r"\s*(\.L_x_\d+):", line):
+            labels[label[1]] = len(code)
+        elif op := re.search(r"/\*[0-9a-f]{4,}\*/\s+(.*?);", line):
+            code.append(op[1])
+    loops = []
+    for end, op in enumerate(code):
+        back = re.search(r"BRA\s+(?:\S+\s+)?`\((\.L_x_\d+)\)", op)
+        if back and labels.get(back[1], end + 1) <= end:
+            body = code[labels[back[1]]:end + 1]
+            order = "".join(kind for o in body for kind, mnemonic in (("L", "LDG"), ("S", "STG"), ("R", "RED"))
+                            if re.search(rf"\b{mnemonic}", o))
+            if order:
+                loops.append(f"{len(body)} instructions: {order}")
+    return loops
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--patch", type=int, default=45)
     ap.add_argument("--block", type=int, nargs="+", default=[128, 256])
     ap.add_argument("--min-blocks", type=int, nargs="+", default=[0], help="__launch_bounds__ blocks per SM (stepper.CUDA_MIN_BLOCKS)")
     ap.add_argument("--float64", action="store_true")
+    ap.add_argument("--memory-order", action="store_true", help="also each loop's global loads/stores/reductions (nvdisasm)")
     args = ap.parse_args(argv)
     ptxas = shutil.which("ptxas")
     if ptxas is None:
         sys.exit("no ptxas on PATH: install the CUDA toolkit (its compiler, not a driver) to count registers")
+    if args.memory_order and shutil.which("nvdisasm") is None:
+        sys.exit("no nvdisasm on PATH: install the CUDA toolkit or the nvidia-cuda-nvdisasm wheel (its bin/ on PATH)")
     scalar = wp.float64 if args.float64 else wp.float32
     print(f"{'lanes':>5} {'min blocks':>10}  {'kernel':<10} {'registers':>9}  spill bytes")
     with tempfile.TemporaryDirectory() as tmp:
@@ -62,8 +91,12 @@ def main(argv=None):
             named = [("forces", ks.force_and_torque), ("predictor", ks.rate_update[rates.Update.PREDICT]),
                      ("corrector", ks.rate_update[rates.Update.CORRECT])]
             for name, kernel in named:
-                regs, spills = usage(kernel, ptxas, Path(tmp) / f"{block}-{min_blocks}-{name}")
+                where = Path(tmp) / f"{block}-{min_blocks}-{name}"
+                cubin = where / "kernel.cubin" if args.memory_order else None
+                regs, spills = usage(kernel, ptxas, where, cubin)
                 print(f"{block:>5} {min_blocks:>10}  {name:<10} {regs:>9}  {spills}")
+                for loop in memory_order(cubin) if cubin else []:
+                    print(f"{'':>30}loop of {loop}")
 
 
 if __name__ == "__main__":
