@@ -6,6 +6,11 @@ this, not by the kernels. Prints the median of ``--repeat`` appends and saves, t
 fsync and the rest (checkpoint.py fsyncs every file and directory before it commits).
 
     python scripts/output_cost.py                 # the paper scene: 400^2 lattice, 896 cells, patch 45
+    python scripts/output_cost.py --codecs        # and the append with the frames' chunks left uncompressed
+
+``--codecs`` times what the append would cost if the store's frames were not Zstd-compressed: the chunk files
+written raw, and raw with a CRC32C checksum (the integrity check Zstd's content checksum gives now). Neither is a
+format warpcell writes (docs/FORMAT.md): the timing says what such a format change would buy.
 """
 
 from __future__ import annotations
@@ -22,6 +27,23 @@ import zarr
 from warpcell import checkpoint
 from warpcell.simulation import CELL_SERIES, TISSUE_FIELDS
 from warpcell.trajectory import TrajectoryWriter
+
+
+class Raw:
+    """Chunk bytes as they are (the ``bytes`` codec alone)."""
+
+    def encode(self, data: np.ndarray) -> bytes:
+        return data.tobytes()
+
+
+class RawCrc32c:
+    """Chunk bytes and their CRC32C, little-endian (zarr v3's ``crc32c`` codec after ``bytes``)."""
+
+    def encode(self, data: np.ndarray) -> bytes:
+        import google_crc32c
+
+        raw = data.tobytes()
+        return raw + google_crc32c.value(raw).to_bytes(4, "little")
 
 
 def median_ms(f, repeat: int) -> float:
@@ -41,6 +63,7 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=20)
     ap.add_argument("--concurrency", type=int, nargs="+", default=[zarr.config.get("async.concurrency")],
                     help="zarr's async.concurrency values to time the frame append with")
+    ap.add_argument("--codecs", action="store_true", help="also time the append with uncompressed chunk files")
     args = ap.parse_args(argv)
     rng = np.random.default_rng(0)
     # smooth fields (compress like simulation output, unlike white noise)
@@ -59,6 +82,19 @@ def main(argv=None):
             with zarr.config.set({"async.concurrency": c}):
                 step0 = n * args.repeat
                 frame[c] = median_ms(lambda k: w.append(float(step0 + k), step0 + k, fields, cells), args.repeat)
+        codecs = {}
+        if args.codecs:  # in turns, append by append: a store's later appends cost more than its first ones
+            encodings = {"zstd": w._chunks._codec, "raw": Raw(), "raw + crc32c": RawCrc32c()}
+            times = {label: [] for label in encodings}
+            step = len(frame) * args.repeat
+            for _ in range(args.repeat):
+                for label, codec in encodings.items():
+                    w._chunks._codec = codec  # the same files, other bytes in them
+                    t = time.perf_counter()
+                    w.append(float(step), step, fields, cells)
+                    times[label].append(time.perf_counter() - t)
+                    step += 1
+            codecs = {label: 1e3 * statistics.median(ts) for label, ts in times.items()}
         ckpt = os.path.join(d, "checkpoints")
         save = median_ms(lambda k: checkpoint.save_checkpoint(ckpt, arrays, {"step": k}), args.repeat)
         fsync_tree, fsync_path = checkpoint._fsync_tree, checkpoint._fsync_path
@@ -68,6 +104,8 @@ def main(argv=None):
     appends = ", ".join(f"{ms:.1f} ms (zarr async.concurrency {c})" for c, ms in frame.items())
     print(f"{args.cells} cells, {args.L}^2, patch {args.patch}: frame append {appends}; "
           f"checkpoint save {save:.1f} ms ({save - unsynced:.1f} ms of it fsync)")
+    if codecs:
+        print("frame append by chunk encoding: " + ", ".join(f"{label} {ms:.1f} ms" for label, ms in codecs.items()))
 
 
 if __name__ == "__main__":
