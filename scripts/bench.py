@@ -99,7 +99,8 @@ def bench(n_cells: int, device: str, steps: int, precision: str, integrator: str
     sps = steps / elapsed
     nbytes = min_bytes_per_step(n_cells, P, L, 4 if precision == "float32" else 8, evals)
     return dict(cells=n_cells, L=L, P=P, init=init, device=str(sim.device), precision=precision, integrator=integrator,
-                block=sim.stepper.block, lanes=format_lanes(lanes if sim.device.is_cuda else None), min_blocks=min_blocks, deterministic=deterministic,
+                block=sim.stepper.block, lanes=format_lanes(lanes if sim.device.is_cuda else None),
+                min_blocks=min_blocks, deterministic=deterministic,
                 steps=steps, seconds=elapsed, steps_per_s=sps, evals_per_s=sps * evals,
                 node_evals_per_s=sps * evals * n_cells * P * P, min_GB_per_step=nbytes / 1e9,
                 achieved_GBps=nbytes * sps / 1e9, time_units_per_s=sps * sim.numerics.dt)

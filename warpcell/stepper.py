@@ -91,8 +91,7 @@ class _Kernels:
         updates = updates or (rates.Update if clear else [rates.Update.OMEGA])
         self.rate_update = {u: rates.build(scalar, terms, nine_point, u, clear, P, *fit(u.value), min_blocks)
                             for u in updates}
-        self.lanes = {self.tissue_sums: widths["sums"], self.tissue_stress: widths["sums"],
-                      self.force_and_torque: widths["forces"],
+        self.lanes = {self.tissue_sums: widths["sums"], self.force_and_torque: widths["forces"],  # the per-cell ones
                       **{k: widths[u.value] for u, k in self.rate_update.items()}}
 
     def all(self):
