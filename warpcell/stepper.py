@@ -69,19 +69,21 @@ def rkl2_coefficients(s: int):
 
 class _Kernels:
     """One specialised build of every stage of an evaluation for a term set, stencil, scalar type, patch side
-    P and block width (compile-time constants: the patch walk's trip counts, strides and bounds fold away)."""
+    P and lanes per cell: ``block``, or a kernel's own in ``lanes`` (compile-time constants: the patch walk's
+    trip counts, strides and bounds fold away)."""
 
     def __init__(self, scalar, terms, nine_point: bool, deterministic: bool, P: int, block: int, clear: bool = True,
                  min_blocks: int = 0, updates=None, lanes: dict[str, int] | None = None):
         self.terms, self.clears = terms, clear
         names = ["sums", "forces", *(u.value for u in rates.Update)]
-        if set(lanes or {}) - set(names):
+        lanes = lanes or {}
+        if set(lanes) - set(names):
             raise ValueError(f"lanes for unknown kernels {sorted(set(lanes) - set(names))}: name some of {names}")
-        widths = {name: (lanes or {}).get(name, block) for name in names}
+        widths = {name: lanes.get(name, block) for name in names}
 
         def fit(name):
             """(lanes, records) of a kernel: in deterministic mode each lane makes ceil(P^2 / lanes) atomic adds
-            per lattice field"""
+            per lattice field."""
             return widths[name], (-(-P * P // widths[name]) + 1 if deterministic else 0)
 
         self.clear_tissue, self.tissue_sums, self.tissue_stress = tissue.build(scalar, terms, P, *fit("sums"), min_blocks)
