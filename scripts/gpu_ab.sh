@@ -12,7 +12,7 @@
 set -o pipefail
 OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"
 export PYTHONUNBUFFERED=1
-[ -e /tmp/site/.compiled ] || { python3 -m compileall -q /tmp/site >/dev/null 2>&1; touch /tmp/site/.compiled; }
+. "$(dirname "$0")/gpu_common.sh"
 nvidia-smi --query-gpu=name,memory.total,driver_version,clocks.max.sm --format=csv | tee "$OUT/gpu.txt"
 names=()
 for tree in "$@"; do  # each tree in the installed layout (kernels/ -> warpcell/kernels), as gpu_check.sh does
@@ -22,9 +22,8 @@ done
 in_tree() { local name=$1; shift; (cd "/tmp/ab/$name" && PYTHONPATH="/tmp/site:/tmp/ab/$name" "$@"); }
 bench() { in_tree "$1" python3 scripts/bench.py --device "${DEVICE:-cuda}" --sync-every 250 "${@:2}"; }
 for name in $TESTS; do
-  in_tree "$name" env WARPCELL_TEST_DEVICE=cuda timeout 240 python3 -m pytest -q -p no:cacheprovider tests/test_reference.py \
-    tests/test_physics.py tests/test_stability.py tests/test_batch.py tests/test_determinism.py tests/test_fused_sums.py \
-    tests/test_transfer.py > "$OUT/cuda_tests_$name.log" 2>&1
+  in_tree "$name" env WARPCELL_TEST_DEVICE=cuda timeout 240 python3 -m pytest -q -p no:cacheprovider $CUDA_TESTS \
+    > "$OUT/cuda_tests_$name.log" 2>&1
   echo "CUDA tests of $name: $(tail -1 "$OUT/cuda_tests_$name.log")"
 done
 for round in $(seq "${ROUNDS:-2}"); do

@@ -13,12 +13,10 @@ OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"
 rm -rf /tmp/pkg && mkdir -p /tmp/pkg && cp -r warpcell tests scripts pyproject.toml /tmp/pkg/ && cp -r kernels /tmp/pkg/warpcell/kernels
 cd /tmp/pkg || exit 1
 export PYTHONPATH=/tmp/site:/tmp/pkg PYTHONUNBUFFERED=1
-# byte-compile the staged packages once, as pip leaves an install (stage-wheels installs with --no-compile):
-# otherwise every process compiles zarr's and warp's sources again, and import and start-up times count that
-[ -e /tmp/site/.compiled ] || { python3 -m compileall -q /tmp/site >/dev/null 2>&1; touch /tmp/site/.compiled; }
+. scripts/gpu_common.sh
 nvidia-smi --query-gpu=name,memory.total,driver_version,clocks.max.sm --format=csv
 [ -n "$NO_TESTS" ] || WARPCELL_TEST_DEVICE=cuda timeout "${TEST_TIMEOUT:-300}" python3 -m pytest -q -p no:cacheprovider \
-  tests/test_reference.py tests/test_physics.py tests/test_stability.py tests/test_batch.py tests/test_determinism.py tests/test_fused_sums.py tests/test_transfer.py 2>&1 | tee "$OUT/cuda_tests.log"
+  $CUDA_TESTS 2>&1 | tee "$OUT/cuda_tests.log"
 bench() { python3 scripts/bench.py --device cuda --steps "${STEPS:-500}" $BENCH_ARGS "$@"; }
 [ -n "$NO_BENCH" ] || bench --cells ${CELLS:-896 3584 14336 57344} ${BLOCK:+--block $BLOCK} ${PATCH:+--patch $PATCH} --deterministic "${DET:-off}" ${PROFILE:+--profile} \
   --csv "$OUT/bench.csv" 2>&1 | tee "$OUT/bench.log"
