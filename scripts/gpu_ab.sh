@@ -7,8 +7,9 @@
 #              TESTS=trig-fill bash scripts/gpu_ab.sh .gpu/main .gpu/trig-fill
 #
 # Knobs (environment): DEVICE (cuda; cpu for a smoke test here), CELLS (default "896 14336"), STEPS (2000), ROUNDS (2), BENCH_ARGS (more bench.py arguments,
-# e.g. "--lanes - forces=224"), TESTS (tree names whose CUDA tests run first; CUDA_TESTS: which test files, scripts/gpu_common.sh), PROFILE (per-kernel GPU times of each
-# tree after the rounds). Logs go to $OUT: ab.log, profile.log, cuda_tests_<tree>.log.
+# e.g. "--lanes - forces=224"), TESTS (tree names whose CUDA tests run first), CUDA_TESTS (their test files: default in
+# scripts/gpu_common.sh), PROFILE (per-kernel GPU times of each tree after the rounds). Logs go to $OUT: ab.log,
+# profile.log, cuda_tests_<tree>.log.
 set -o pipefail
 OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"
 export PYTHONUNBUFFERED=1
