@@ -3,7 +3,7 @@
 # important first (a call that runs out of time still returns what finished; logs go to $OUT).
 # Expects warp-lang and zarr in /tmp/site (../shared/gpu/stage-wheels.sh).
 # There is no pip install there: /tmp/pkg mirrors the installed layout (kernels/ -> warpcell/kernels).
-# Knobs (environment): NO_TESTS, NO_BENCH, TEST_TIMEOUT, CELLS, STEPS, BENCH_ARGS (e.g. "--sync-every 250"), DET (off|on|both), PROFILE, BLOCK, PATCH,
+# Knobs (environment): NO_TESTS, NO_BENCH, TEST_TIMEOUT, CUDA_TESTS (the test files: default in scripts/gpu_common.sh), CELLS, STEPS, BENCH_ARGS (e.g. "--sync-every 250"), DET (off|on|both), PROFILE, BLOCK, PATCH,
 # RESTART (t_run of scripts/restart_identity.py), PAPER_RUN (PAPER_ARGS: extra CLI arguments, PAPER_TAG: log name),
 # TIMING (scripts/output_cost.py and scripts/run_timing.py on the paper scene), REPLICAS, BIG_CELLS, BLOCK_SWEEP,
 # NCU (cell counts: Nsight Compute report of one step's kernels, scripts/profile_step.py),
