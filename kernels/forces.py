@@ -8,7 +8,7 @@ import functools
 import warp as wp
 
 from . import access, free_energy, stencil
-from .stencil import cell_and_lane, lattice_index, next_node, patch_node, walk
+from .stencil import lattice_index, next_node, ordered_cell_and_lane, patch_node, walk
 from .terms import Terms, launch_bounds, module_options
 
 
@@ -27,6 +27,7 @@ def build(scalar, terms: Terms, nine_point: bool, P: int, block: int, determinis
     @wp.kernel(module="unique", module_options=module_options(deterministic_records),
                launch_bounds=launch_bounds(block, min_blocks))
     def force_and_torque(
+        order: wp.array(dtype=wp.int32),  # the cell of each block (warpcell.cell_order)
         phi: wp.array(dtype=scalar),
         theta: wp.array(dtype=scalar),
         origin: wp.array2d(dtype=wp.int32),
@@ -43,7 +44,7 @@ def build(scalar, terms: Terms, nine_point: bool, P: int, block: int, determinis
     ):
         """F_i = sum P grad phi_i + zeta Q . grad phi_i (P from the tissue sums, ``kernels/free_energy.py``);  tau_i = (1/lambda) sum phi_i Q_i ^ Q (one block per cell);
         then, if the vorticity torque needs it, the tissue velocity v(x) = sum_i phi_i F_i / xi."""
-        i, lane = cell_and_lane(wp.tid(), block)
+        i, lane = ordered_cell_and_lane(order, wp.tid(), block)
         x0 = origin[i, 0]
         y0 = origin[i, 1]
         row0 = origin[i, 2]

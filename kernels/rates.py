@@ -24,7 +24,7 @@ from enum import Enum
 import warp as wp
 
 from . import access, free_energy, patches, stencil, tissue
-from .stencil import cell_and_lane, lattice_index, next_node, patch_node, walk
+from .stencil import lattice_index, next_node, ordered_cell_and_lane, patch_node, walk
 from .terms import Terms, launch_bounds, module_options
 
 
@@ -114,6 +114,7 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
 
     @wp.kernel(module="unique", module_options=module_options(records), launch_bounds=launch_bounds(block, min_blocks))
     def rate_update(
+        order: wp.array(dtype=wp.int32),  # the cell of each block (warpcell.cell_order)
         phi: wp.array(dtype=scalar),
         theta: wp.array(dtype=scalar),
         origin: wp.array2d(dtype=wp.int32),
@@ -148,7 +149,7 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
         old_sum_phi: wp.array(dtype=scalar),
         old_velocity: wp.array(dtype=vec2),
     ):
-        i, lane = cell_and_lane(wp.tid(), block)
+        i, lane = ordered_cell_and_lane(order, wp.tid(), block)
         # every lane reads the origin and area before the tile reductions below (block barriers), after which
         # lane 0 moves the origin and writes the new area
         x0 = origin[i, 0]

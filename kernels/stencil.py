@@ -45,6 +45,14 @@ def cell_and_lane(tid: int, block: int):
 
 
 @wp.func
+def ordered_cell_and_lane(order: wp.array(dtype=wp.int32), tid: int, block: int):
+    """As ``cell_and_lane``, but block b serves cell order[b] (``warpcell.cell_order``: neighbours in space run
+    side by side)."""
+    b = tid // block
+    return order[b], tid - b * block
+
+
+@wp.func
 def patch_node(j: int, P: int):
     """Row and column of the j-th node of a P x P patch (row-major)."""
     r = j // P

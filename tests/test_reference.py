@@ -83,6 +83,25 @@ def test_block_sizes_agree(active_start, device, monkeypatch):
         assert _rel(out[0][0], fields) < 1e-12 and _rel(out[0][1], theta) < 1e-12
 
 
+def test_cell_order_changes_no_result(active_start, device):
+    """Blocks serving the cells in a shuffled order (``Stepper.reorder``; on CUDA the space-filling curve's
+    order, refreshed every ``REORDER_STEPS``): the same cells, only summed in another order at shared sites."""
+    phi, theta = active_start
+    out = []
+    for shuffle in (False, True):
+        sim = warpcell.Simulation.from_fields(phi, theta, ACTIVE, device=device, dtype="float64")
+        sim.step(1)
+        if shuffle:
+            order = np.random.default_rng(3).permutation(sim.state.n_cells)
+            sim.stepper.reorder(sim.state, order)
+            sim.stepper._reorder_at = 10**9  # keep this order (on CUDA the stepper would recompute it)
+            assert np.array_equal(sim.stepper.order.numpy(), order)
+        sim.step(9)
+        out.append((sim.cell_fields(), sim.theta, sim.cell_series()["vx"]))
+    for a, b in zip(*out):
+        assert _rel(a, b) < 1e-12
+
+
 def test_cuda_block_width_follows_the_scene_size():
     """``stepper.cuda_cell_block``: 128 lanes where every cell's block fits one wave (8 per SM), else 256."""
     assert stepper.cuda_cell_block(896, 132) == 128  # the paper scene on an H100

@@ -19,6 +19,7 @@ import os
 import numpy as np
 import warp as wp
 
+from warpcell import cell_order
 from warpcell.kernels import checks, forces, patches, rates, tissue
 from warpcell.parameters import ModelParameters, Numerics
 from warpcell.state import State
@@ -31,6 +32,9 @@ CUDA_CELL_BLOCK = None  # threads per cell for the kernels that integrate over a
 CUDA_LANES: dict[str, int] = {}
 CUDA_MIN_BLOCKS = 0  # blocks per SM the stepping kernels must fit (kernels/terms.py launch_bounds); 0: no bound
 GRAPH_STEPS = 10  # steps recorded in one CUDA graph: one graph launch per 10 steps, not per step
+# on CUDA (but in deterministic mode) the blocks serve cells along a space-filling curve (warpcell/cell_order.py),
+# recomputed from the patches' origins every REORDER_STEPS steps, as cells move
+REORDER_STEPS = 1000
 
 
 # the rate kernels each integrator launches (only these are built and compiled: a rate kernel takes seconds to
@@ -214,6 +218,10 @@ class Stepper:
         self._graphs = {}  # (steps, parity at start) -> (CUDA graph, parity after), for self._graph_state
         self._graph_state = None
         self.copies = HostCopies(device)  # health checks and output come back through its pinned buffers
+        # the cell each block of the forces and rate kernels serves; identity unless reordered (see step)
+        self.order = wp.array(np.arange(N, dtype=np.int32), dtype=wp.int32, device=device)
+        self._reorders = device.is_cuda and not det
+        self._reorder_at = 0  # the step from which the order is due again (step)
 
     def kernels_launched(self, output: bool = True) -> list:
         """Every kernel ``step`` launches, and with ``output`` those of ``diagnose`` too."""
@@ -296,7 +304,7 @@ class Stepper:
             self.launch_tissue_sums(k, phi, theta, origin)
         if t.force or t.torque:
             # Per-cell integrals are stored, not accumulated: no zeroing needed.
-            self.launch_per_cell(k.force_and_torque, [phi, theta, origin, *shape, *sums.flat("sums"), self.coefficients,
+            self.launch_per_cell(k.force_and_torque, [self.order, phi, theta, origin, *shape, *sums.flat("sums"), self.coefficients,
                                                       s(2 * m.kappa / m.lambda_), s(1 / m.lambda_), s(1 / m.xi)],
                                  [ws.force, ws.torque, *sums.flat("velocity")])
         self.launch_rate(k, phi, theta, origin, update, y0, h, rate, out)
@@ -314,7 +322,7 @@ class Stepper:
         out_phi, out_theta = out or (ws.phi_next, ws.theta_star)
         self.launch_per_cell(
             k.rate_update[update],
-            [phi, theta, origin, self.Lx, self.Ly, ws.area, ws.force, ws.torque, *sums.flat("sums", "velocity"),
+            [self.order, phi, theta, origin, self.Lx, self.Ly, ws.area, ws.force, ws.torque, *sums.flat("sums", "velocity"),
              self.coefficients, s(4 * m.mu / m.A0), s(1 / m.A0), s(2 * m.kappa / m.lambda_), s(1 / m.xi),
              y0_phi, y0_theta, s(h), *self.trig, self.N * self.lanes(k.rate_update[update])],
             [ws.omega, rate_phi, rate_theta, out_phi, out_theta, y0_phi, ws.centre, *new.flat("sums", "sum_phi"),
@@ -377,7 +385,10 @@ class Stepper:
         self.prime(state)
         if self.device.is_cuda:
             if self._graph_state is not state:
-                self._graphs, self._graph_state = {}, state
+                self._graphs, self._graph_state, self._reorder_at = {}, state, state.step
+            if self._reorders and state.step >= self._reorder_at:
+                self.reorder(state)
+                self._reorder_at = state.step + REORDER_STEPS
             whole, rest = divmod(n, GRAPH_STEPS)
             for steps in [GRAPH_STEPS] * whole + ([rest] if rest else []):
                 graph, parity = self._graph(state, steps)
@@ -388,6 +399,13 @@ class Stepper:
                 self._launch_step(state)
         state.step += n
         state.time = state.step * self.numerics.dt
+
+    def reorder(self, state: State, order: np.ndarray | None = None) -> None:
+        """Let the blocks serve the cells in ``order`` (default: along the space-filling curve of the current
+        origins, ``warpcell.cell_order``); graphs read the order array, so they stay valid."""
+        if order is None:
+            order = cell_order.spatial_order(state.origin.numpy(), self.Lx, self.rows)
+        self.order.assign(np.asarray(order, dtype=np.int32))
 
     def _graph(self, state: State, steps: int):
         """The CUDA graph of ``steps`` consecutive steps of ``state`` from the current parity of the lattice

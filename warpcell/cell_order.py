@@ -1,0 +1,32 @@
+"""Which cell each block of the forces and rate kernels serves: cells in the order of a Z-order (Morton) curve
+through their patches, so that the blocks a GPU runs side by side gather and scatter the lattice sums of one
+compact region of the lattice.
+
+In the order they were seeded, the ~10³ blocks resident at once touch patches spread over the whole lattice;
+from 10⁴ cells on the lattice sums they touch outgrow the L2 cache, and every gather and reduction goes to
+DRAM. Along the curve ~10³ consecutive cells cover a square of ~30 x 30 cells, whatever the scene's size.
+The order changes only which block computes which cell, never what is computed; sums over cells that meet
+at a site are reduced in another order, so results change by rounding, as they do between any two runs
+of the GPU's (non-deterministic) atomic reductions.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def spatial_order(origin: np.ndarray, Lx: int, rows: int) -> np.ndarray:
+    """The cells (patch origins (x0, y0, row0) on the stacked lattice of ``rows`` rows, replicas one above
+    the other) along a Z-order curve over squares of about one cell spacing, as int32 indices."""
+    origin = np.asarray(origin)
+    spacing = math.sqrt(Lx * rows / len(origin))
+    x = np.floor(origin[:, 0] / spacing).astype(np.uint64)
+    y = np.floor((origin[:, 1] + origin[:, 2]) / spacing).astype(np.uint64)
+    code = np.zeros(len(origin), dtype=np.uint64)
+    for bit in range(32):
+        one = np.uint64(1)
+        code |= ((x >> np.uint64(bit)) & one) << np.uint64(2 * bit)
+        code |= ((y >> np.uint64(bit)) & one) << np.uint64(2 * bit + 1)
+    return np.argsort(code, kind="stable").astype(np.int32)
