@@ -1,0 +1,58 @@
+"""The lattice a GPU's resident blocks touch at once, with cells served as seeded or along the Z-order curve
+(``warpcell.cell_order``): for each run of ``resident`` consecutive blocks, the distinct lattice sites under
+their patches, in MB of the lattice fields a Heun evaluation reads and writes per site, against the card's L2.
+
+    python scripts/cell_locality.py --cells 896 14336 114688 --resident 528 1056
+
+A model, not a measurement: it assumes the blocks run in launch order, ``resident`` at a time (128 lanes:
+8 blocks per SM, 1 056 on 132 SMs; 256 lanes: 528), and counts only the lattice sums, not the patches.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+import numpy as np
+
+from warpcell import cell_order, initial
+
+SITE_BYTES = 3 * 16 + 3 * 4 + 3 * 8  # three sets of float4 sums, sum phi and float2 velocity (float32)
+
+
+def working_sets(origin: np.ndarray, order: np.ndarray, L: int, P: int, resident: int) -> np.ndarray:
+    """MB of lattice fields under the patches of each run of ``resident`` consecutive blocks."""
+    offs = np.arange(P)
+    sizes = []
+    for start in range(0, len(order) - resident + 1, resident):
+        cells = order[start:start + resident]
+        rows = (origin[cells, 1, None] + offs) % L  # (cells, P)
+        cols = (origin[cells, 0, None] + offs) % L
+        sites = (rows[:, :, None] * L + cols[:, None, :]).ravel()
+        sizes.append(np.unique(sites).size * SITE_BYTES / 1e6)
+    return np.array(sizes)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cells", type=int, nargs="*", default=[896, 14336, 114688])
+    ap.add_argument("--resident", type=int, nargs="*", default=[528, 1056])
+    ap.add_argument("--patch", type=int, default=45)
+    args = ap.parse_args(argv)
+    for n in args.cells:
+        L = int(round(400 * math.sqrt(n / 896)))
+        centres = initial.random_centres(n, L, L, seed=1) if n <= 20000 else initial.triangular_centres(n, L, L)
+        origin = np.concatenate([(np.floor(centres).astype(np.int64) - args.patch // 2) % L,
+                                 np.zeros((n, 1), np.int64)], axis=1)
+        lattice = L * L * SITE_BYTES / 1e6
+        for resident in args.resident:
+            if resident > n:
+                continue
+            for name, order in (("seeded", np.arange(n)), ("Z-order", cell_order.spatial_order(origin, L, L))):
+                ws = working_sets(origin, order, L, args.patch, resident)
+                print(f"N={n:>7} L={L:>5} ({'random' if n <= 20000 else 'triangular'}) resident={resident:>5} "
+                      f"{name:8s}: {ws.mean():7.1f} MB touched at once (max {ws.max():6.1f}) of {lattice:7.1f} MB")
+
+
+if __name__ == "__main__":
+    main()
