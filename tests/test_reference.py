@@ -93,8 +93,7 @@ def test_cell_order_changes_no_result(active_start, device):
         sim.step(1)
         if shuffle:
             order = np.random.default_rng(3).permutation(sim.state.n_cells)
-            sim.stepper.reorder(sim.state, order)
-            sim.stepper._reorder_at = 10**9  # keep this order (on CUDA the stepper would recompute it)
+            sim.stepper.reorder(sim.state, order)  # kept: on CUDA the next reorder is due at step 1000
             assert np.array_equal(sim.stepper.order.numpy(), order)
         sim.step(9)
         out.append((sim.cell_fields(), sim.theta, sim.cell_series()["vx"]))
