@@ -2,9 +2,10 @@
 through their patches, so that the blocks a GPU runs side by side gather and scatter the lattice sums of one
 compact region of the lattice.
 
-In the order they were seeded, the ~10³ blocks resident at once touch patches spread over the whole lattice;
-from 10⁴ cells on the lattice sums they touch outgrow the L2 cache, and every gather and reduction goes to
-DRAM. Along the curve ~10³ consecutive cells cover a square of ~30 x 30 cells, whatever the scene's size.
+In the order they were seeded (at random), the ~10³ blocks resident at once touch patches spread over the
+whole lattice: at 14 336 cells, 528 resident blocks touch ~74 MB of lattice sums, more than an H100's 50 MB L2;
+along the curve they cover one compact region, ~11 MB, whatever the scene's size (``scripts/cell_locality.py``,
+a model; the speed-up is not yet measured on a GPU).
 The order changes only which block computes which cell, never what is computed; sums over cells that meet
 at a site are reduced in another order, so results change by rounding, as they do between any two runs
 of the GPU's (non-deterministic) atomic reductions.
