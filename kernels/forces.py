@@ -8,13 +8,14 @@ import functools
 import warp as wp
 
 from . import access, free_energy, stencil
-from .stencil import lattice_index, next_node, ordered_cell_and_lane, patch_node, walk
+from .stencil import cell_and_lane, lattice_index, next_node, ordered_cell_and_lane, patch_node, walk
 from .terms import Terms, launch_bounds, module_options
 
 
 @functools.cache
 def build(scalar, terms: Terms, nine_point: bool, P: int, block: int, deterministic_records: int = 0,
-          min_blocks: int = 0):
+          min_blocks: int = 0, ordered: bool = False):
+    """``ordered``: block b serves cell order[b] (``warpcell.cell_order``), else cell b."""
     nodes, dr, dc = walk(P, block)
     neighbourhood, _, gradient = stencil.build(scalar, nine_point)
     _, pressure = free_energy.build(scalar, terms)
@@ -27,7 +28,7 @@ def build(scalar, terms: Terms, nine_point: bool, P: int, block: int, determinis
     @wp.kernel(module="unique", module_options=module_options(deterministic_records),
                launch_bounds=launch_bounds(block, min_blocks))
     def force_and_torque(
-        order: wp.array(dtype=wp.int32),  # the cell of each block (warpcell.cell_order)
+        order: wp.array(dtype=wp.int32),  # the cell of each block, if ``ordered`` (warpcell.cell_order)
         phi: wp.array(dtype=scalar),
         theta: wp.array(dtype=scalar),
         origin: wp.array2d(dtype=wp.int32),
@@ -44,7 +45,10 @@ def build(scalar, terms: Terms, nine_point: bool, P: int, block: int, determinis
     ):
         """F_i = sum P grad phi_i + zeta Q . grad phi_i (P from the tissue sums, ``kernels/free_energy.py``);  tau_i = (1/lambda) sum phi_i Q_i ^ Q (one block per cell);
         then, if the vorticity torque needs it, the tissue velocity v(x) = sum_i phi_i F_i / xi."""
-        i, lane = ordered_cell_and_lane(order, wp.tid(), block)
+        if wp.static(ordered):
+            i, lane = ordered_cell_and_lane(order, wp.tid(), block)
+        else:
+            i, lane = cell_and_lane(wp.tid(), block)
         x0 = origin[i, 0]
         y0 = origin[i, 1]
         row0 = origin[i, 2]

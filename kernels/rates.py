@@ -24,7 +24,7 @@ from enum import Enum
 import warp as wp
 
 from . import access, free_energy, patches, stencil, tissue
-from .stencil import lattice_index, next_node, ordered_cell_and_lane, patch_node, walk
+from .stencil import cell_and_lane, lattice_index, next_node, ordered_cell_and_lane, patch_node, walk
 from .terms import Terms, launch_bounds, module_options
 
 
@@ -63,11 +63,12 @@ class Update(Enum):
 
 @functools.cache
 def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P: int, block: int, records: int = 0,
-          min_blocks: int = 0):
+          min_blocks: int = 0, ordered: bool = False):
     """The fused rate-and-update kernel of one term set and update. ``clear``: the kernel keeps the lattice
     sums' buffers (zeroes the third set; an update that writes a state also scatters that state's sums,
     ``Update.fills``); without it, it touches no lattice sums (output evaluations: OMEGA or RATE).
-    ``records > 0``: deterministic mode (``terms.module_options``), for the scattered sums."""
+    ``records > 0``: deterministic mode (``terms.module_options``), for the scattered sums. ``ordered``: block b
+    serves cell order[b] (``warpcell.cell_order``), else cell b."""
     fills = update.fills
     assert clear or not fills, "a state-writing update keeps the lattice buffers"
     nodes, dr, dc = walk(P, block)
@@ -114,7 +115,7 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
 
     @wp.kernel(module="unique", module_options=module_options(records), launch_bounds=launch_bounds(block, min_blocks))
     def rate_update(
-        order: wp.array(dtype=wp.int32),  # the cell of each block (warpcell.cell_order)
+        order: wp.array(dtype=wp.int32),  # the cell of each block, if ``ordered`` (warpcell.cell_order)
         phi: wp.array(dtype=scalar),
         theta: wp.array(dtype=scalar),
         origin: wp.array2d(dtype=wp.int32),
@@ -149,7 +150,10 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
         old_sum_phi: wp.array(dtype=scalar),
         old_velocity: wp.array(dtype=vec2),
     ):
-        i, lane = ordered_cell_and_lane(order, wp.tid(), block)
+        if wp.static(ordered):
+            i, lane = ordered_cell_and_lane(order, wp.tid(), block)
+        else:
+            i, lane = cell_and_lane(wp.tid(), block)
         # every lane reads the origin and area before the tile reductions below (block barriers), after which
         # lane 0 moves the origin and writes the new area
         x0 = origin[i, 0]

@@ -23,6 +23,7 @@ from warpcell.scene import load_preset  # noqa: E402
 
 DEFAULT_BLOCK = warpcell.stepper.CUDA_CELL_BLOCK
 RANDOM_MAX = 60000  # larger scenes start from the triangular lattice
+ORDERS = {"auto": None, "seeded": False, "curve": True}  # --order: warpcell.stepper.ORDERED_LAUNCH
 # the paper preset's model, dt and patch, read from warpcell/scenes/paper.toml (in the rows of session 2
 # its mu was 3 and its patch the automatic 41; mu does not change the cost, the patch does: P^2)
 _PRESET = load_preset("paper")
@@ -70,7 +71,7 @@ def kernel_profile(sim, steps: int = 5) -> None:
 
 def bench(n_cells: int, device: str, steps: int, precision: str, integrator: str, block: int | None = None,
           deterministic: bool = False, profile: bool = False, max_seconds: float = 10.0, patch: int | None = None,
-          sync_every: int = 10, min_blocks: int = 0, lanes: dict[str, int] | None = None):
+          sync_every: int = 10, min_blocks: int = 0, lanes: dict[str, int] | None = None, order: str = "auto"):
     L = int(round(400 * math.sqrt(n_cells / 896)))
     params = {**PAPER, "precision": precision, "integrator": integrator, "deterministic": deterministic}
     if patch is not None:
@@ -79,6 +80,7 @@ def bench(n_cells: int, device: str, steps: int, precision: str, integrator: str
     warpcell.stepper.CUDA_CELL_BLOCK = block or DEFAULT_BLOCK  # the kernels are compiled for the block width
     warpcell.stepper.CUDA_MIN_BLOCKS = min_blocks  # and their launch bounds
     warpcell.stepper.CUDA_LANES = lanes or {}  # and single kernels' own widths
+    warpcell.stepper.ORDERED_LAUNCH = ORDERS[order]  # and for serving cells in space order or as seeded
     sim = warpcell.Simulation.seeded(n_cells, L, L, params, init=init, seed=1, device=device)
     sim.relax(1.0)  # compiles the passive kernels and smooths the sharp discs
     sim.step(sim.numerics.check_every)  # compiles the active kernels, records the CUDA graph
@@ -100,7 +102,7 @@ def bench(n_cells: int, device: str, steps: int, precision: str, integrator: str
     nbytes = min_bytes_per_step(n_cells, P, L, 4 if precision == "float32" else 8, evals)
     return dict(cells=n_cells, L=L, P=P, init=init, device=str(sim.device), precision=precision, integrator=integrator,
                 block=sim.stepper.block, lanes=format_lanes(lanes if sim.device.is_cuda else None),
-                min_blocks=min_blocks, deterministic=deterministic,
+                min_blocks=min_blocks, deterministic=deterministic, ordered=sim.stepper.ordered,
                 steps=steps, seconds=elapsed, steps_per_s=sps, evals_per_s=sps * evals,
                 node_evals_per_s=sps * evals * n_cells * P * P, min_GB_per_step=nbytes / 1e9,
                 achieved_GBps=nbytes * sps / 1e9, time_units_per_s=sps * sim.numerics.dt)
@@ -161,6 +163,9 @@ def main(argv=None):
                     help="blocks per SM the stepping kernels are compiled to fit (CUDA __launch_bounds__; 0: none)")
     ap.add_argument("--block", type=int, nargs="+", default=[None],
                     help="threads per cell (default: 1 on CPU, warpcell.stepper.cuda_cell_block on CUDA: 128 or 256 by scene size)")
+    ap.add_argument("--order", choices=list(ORDERS), nargs="+", default=["auto"],
+                    help="blocks serve cells as seeded, along a space-filling curve (warpcell/cell_order.py), or "
+                         "as warpcell.stepper.ordered_launch picks by scene size (auto)")
     ap.add_argument("--lanes", type=parse_lanes, nargs="+", default=[{}],
                     help="kernels at widths of their own (warpcell.stepper.CUDA_LANES), one set per run: "
                          "'forces=224,predict=160'; '-' for none")
@@ -172,12 +177,12 @@ def main(argv=None):
     modes = args.block
     determinism = {"off": [False], "on": [True], "both": [False, True]}[args.deterministic]
     for n in args.cells:
-        for mode, det, mb, lanes in itertools.product(modes, determinism, args.min_blocks, args.lanes):
+        for mode, det, mb, lanes, order in itertools.product(modes, determinism, args.min_blocks, args.lanes, args.order):
             r = bench(n, args.device, args.steps, args.precision, args.integrator, mode, det, args.profile, args.max_seconds,
-                      args.patch, args.sync_every, mb, lanes)
+                      args.patch, args.sync_every, mb, lanes, order)
             r["roofline_fraction"] = r["achieved_GBps"] * 1e9 / bw
             rows.append(r)
-            print(f"N={r['cells']:>8} L={r['L']:>6} P={r['P']} block={r['block']} lanes={r['lanes']} min-blocks={r['min_blocks']} det={int(r['deterministic'])} steps/s={r['steps_per_s']:10.1f} "
+            print(f"N={r['cells']:>8} L={r['L']:>6} P={r['P']} block={r['block']} lanes={r['lanes']} ordered={int(r['ordered'])} min-blocks={r['min_blocks']} det={int(r['deterministic'])} steps/s={r['steps_per_s']:10.1f} "
                   f"node-evals/s={r['node_evals_per_s']:.3e} GB/s={r['achieved_GBps']:8.1f} "
                   f"({100 * r['roofline_fraction']:.1f}% of copy) time-units/s={r['time_units_per_s']:.1f}", flush=True)
     if args.replicas:

@@ -83,22 +83,35 @@ def test_block_sizes_agree(active_start, device, monkeypatch):
         assert _rel(out[0][0], fields) < 1e-12 and _rel(out[0][1], theta) < 1e-12
 
 
-def test_cell_order_changes_no_result(active_start, device):
-    """Blocks serving the cells in a shuffled order (``Stepper.reorder``; on CUDA the space-filling curve's
-    order, refreshed every ``REORDER_STEPS``): the same cells, only summed in another order at shared sites."""
+def test_cell_order_changes_no_result(active_start, device, monkeypatch):
+    """Blocks serving cell b (unordered kernels), the cells along the space-filling curve (``Stepper.reorder``,
+    which ``step`` calls) or in a shuffled order: the same cells, only summed in another order at shared sites."""
     phi, theta = active_start
     out = []
-    for shuffle in (False, True):
+    for ordered, shuffle in ((False, False), (True, False), (True, True)):
+        monkeypatch.setattr(stepper, "ORDERED_LAUNCH", ordered)
         sim = warpcell.Simulation.from_fields(phi, theta, ACTIVE, device=device, dtype="float64")
+        assert sim.stepper.ordered == ordered
+        curve = stepper.cell_order.spatial_order(sim.state.origin.numpy(), sim.state.Lx, sim.state.Ly)
         sim.step(1)
+        if ordered:  # from the origins at the step's start
+            assert np.array_equal(sim.stepper.order.numpy(), curve)
         if shuffle:
             order = np.random.default_rng(3).permutation(sim.state.n_cells)
-            sim.stepper.reorder(sim.state, order)  # kept: on CUDA the next reorder is due at step 1000
-            assert np.array_equal(sim.stepper.order.numpy(), order)
+            sim.stepper.reorder(sim.state, order)  # kept: the next reorder is due at step 1000
         sim.step(9)
+        if shuffle:
+            assert np.array_equal(sim.stepper.order.numpy(), order)
         out.append((sim.cell_fields(), sim.theta, sim.cell_series()["vx"]))
-    for a, b in zip(*out):
-        assert _rel(a, b) < 1e-12
+    for other in out[1:]:
+        for a, b in zip(out[0], other):
+            assert _rel(a, b) < 1e-12
+
+
+def test_ordered_launch_above_one_wave():
+    """``stepper.ordered_launch``: cells in space order only where they outnumber one wave of blocks."""
+    assert not stepper.ordered_launch(896, 132)  # the paper scene on an H100: its lattice fits the L2
+    assert stepper.ordered_launch(8 * 132 + 1, 132) and stepper.ordered_launch(14336, 132)
 
 
 def test_cuda_block_width_follows_the_scene_size():

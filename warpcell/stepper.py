@@ -32,8 +32,10 @@ CUDA_CELL_BLOCK = None  # threads per cell for the kernels that integrate over a
 CUDA_LANES: dict[str, int] = {}
 CUDA_MIN_BLOCKS = 0  # blocks per SM the stepping kernels must fit (kernels/terms.py launch_bounds); 0: no bound
 GRAPH_STEPS = 10  # steps recorded in one CUDA graph: one graph launch per 10 steps, not per step
-# on CUDA (but in deterministic mode) the blocks serve cells along a space-filling curve (warpcell/cell_order.py),
-# recomputed from the patches' origins every REORDER_STEPS steps, as cells move
+# blocks of the forces and rate kernels serve cells along a space-filling curve (warpcell/cell_order.py), recomputed
+# from the patches' origins every REORDER_STEPS steps as cells move: None: where ``ordered_launch`` says; True or
+# False force it (never in deterministic mode)
+ORDERED_LAUNCH: bool | None = None
 REORDER_STEPS = 1000
 
 
@@ -49,6 +51,13 @@ def cuda_cell_block(cells: int, sm_count: int) -> int:
     896-cell paper scene takes 11 000 steps/s with 128 lanes and 10 000-10 300 with 256; 14 336 cells
     458 with 128 and 485 with 256 (docs/BENCHMARKS.md)."""
     return 128 if cells <= 8 * sm_count else 256
+
+
+def ordered_launch(cells: int, sm_count: int) -> bool:
+    """Serve cells in space order on CUDA where they outnumber one wave of blocks (8 per SM): the blocks in flight
+    then touch more lattice sums than the L2 holds, as seeded (``scripts/cell_locality.py``); below, the
+    whole lattice fits and the order would only add a dependent load at each block's start."""
+    return cells > 8 * sm_count
 
 
 def cell_coefficients(model: ModelParameters) -> list[float]:
@@ -77,7 +86,7 @@ class _Kernels:
     trip counts, strides and bounds fold away)."""
 
     def __init__(self, scalar, terms, nine_point: bool, deterministic: bool, P: int, block: int, clear: bool = True,
-                 min_blocks: int = 0, updates=None, lanes: dict[str, int] | None = None):
+                 min_blocks: int = 0, updates=None, lanes: dict[str, int] | None = None, ordered: bool = False):
         self.terms, self.clears = terms, clear
         names = ["sums", "forces", *(u.value for u in rates.Update)]
         lanes = lanes or {}
@@ -91,11 +100,11 @@ class _Kernels:
             return widths[name], (-(-P * P // widths[name]) + 1 if deterministic else 0)
 
         self.clear_tissue, self.tissue_sums, self.tissue_stress = tissue.build(scalar, terms, P, *fit("sums"), min_blocks)
-        self.force_and_torque = forces.build(scalar, terms, nine_point, P, *fit("forces"), min_blocks)
+        self.force_and_torque = forces.build(scalar, terms, nine_point, P, *fit("forces"), min_blocks, ordered)
         # ``updates``: the rate kernels built (default every one); a build that leaves the lattice sums alone
         # (output) only evaluates omega: no rates, no state update
         updates = updates or (rates.Update if clear else [rates.Update.OMEGA])
-        self.rate_update = {u: rates.build(scalar, terms, nine_point, u, clear, P, *fit(u.value), min_blocks)
+        self.rate_update = {u: rates.build(scalar, terms, nine_point, u, clear, P, *fit(u.value), min_blocks, ordered)
                             for u in updates}
         self.lanes = {self.tissue_sums: widths["sums"], self.force_and_torque: widths["forces"],  # the per-cell ones
                       **{k: widths[u.value] for u, k in self.rate_update.items()}}
@@ -196,11 +205,13 @@ class Stepper:
         min_blocks = 0 if device.is_cpu else CUDA_MIN_BLOCKS
         lanes = {} if device.is_cpu else CUDA_LANES
         det = numerics.deterministic
+        ordered = ORDERED_LAUNCH if ORDERED_LAUNCH is not None else device.is_cuda and ordered_launch(N, device.sm_count)
+        self.ordered = ordered and not det
         self.kernels = _Kernels(scalar, model.terms(), nine, det, P, self.block, min_blocks=min_blocks,
-                                updates=UPDATES[numerics.integrator], lanes=lanes)
+                                updates=UPDATES[numerics.integrator], lanes=lanes, ordered=self.ordered)
         # output evaluations leave the lattice sums in place for the caller to read
         self.diagnostic_kernels = _Kernels(scalar, model.terms(diagnostics=True), nine, det, P, self.block,
-                                           clear=False, lanes=lanes)
+                                           clear=False, lanes=lanes, ordered=self.ordered)
         self._lanes = {**self.kernels.lanes, **self.diagnostic_kernels.lanes}
         self.stage_update = rates.build_stage_update(scalar)
         self.centre_sums, self.recentre, self.shift_patches = patches.build(scalar)
@@ -218,10 +229,9 @@ class Stepper:
         self._graphs = {}  # (steps, parity at start) -> (CUDA graph, parity after), for self._graph_state
         self._graph_state = None
         self.copies = HostCopies(device)  # health checks and output come back through its pinned buffers
-        # the cell each block of the forces and rate kernels serves; identity unless reordered (see step)
+        # the cell each block of the forces and rate kernels serves, if ``self.ordered`` (see step)
         self.order = wp.array(np.arange(N, dtype=np.int32), dtype=wp.int32, device=device)
-        self._reorders = device.is_cuda and not det
-        self._reorder_at = 0  # the step from which the order is due again (step)
+        self._ordered_state, self._reorder_at = None, 0  # the state ordered for, and the step it is due again
 
     def kernels_launched(self, output: bool = True) -> list:
         """Every kernel ``step`` launches, and with ``output`` those of ``diagnose`` too."""
@@ -383,12 +393,11 @@ class Stepper:
     def step(self, state: State, n: int = 1):
         """Advance ``state`` by n full steps (on the GPU: replays of a CUDA graph of up to GRAPH_STEPS steps)."""
         self.prime(state)
+        if self.ordered and (self._ordered_state is not state or state.step >= self._reorder_at):
+            self.reorder(state)
         if self.device.is_cuda:
             if self._graph_state is not state:
-                self._graphs, self._graph_state, self._reorder_at = {}, state, state.step
-            if self._reorders and state.step >= self._reorder_at:
-                self.reorder(state)
-                self._reorder_at = state.step + REORDER_STEPS
+                self._graphs, self._graph_state = {}, state
             whole, rest = divmod(n, GRAPH_STEPS)
             for steps in [GRAPH_STEPS] * whole + ([rest] if rest else []):
                 graph, parity = self._graph(state, steps)
@@ -403,9 +412,11 @@ class Stepper:
     def reorder(self, state: State, order: np.ndarray | None = None) -> None:
         """Let the blocks serve the cells in ``order`` (default: along the space-filling curve of the current
         origins, ``warpcell.cell_order``); graphs read the order array, so they stay valid."""
+        assert self.ordered, "kernels built unordered (ORDERED_LAUNCH) serve cell b in block b"
         if order is None:
             order = cell_order.spatial_order(state.origin.numpy(), self.Lx, self.rows)
         self.order.assign(np.asarray(order, dtype=np.int32))
+        self._ordered_state, self._reorder_at = state, state.step + REORDER_STEPS
 
     def _graph(self, state: State, steps: int):
         """The CUDA graph of ``steps`` consecutive steps of ``state`` from the current parity of the lattice
