@@ -205,7 +205,7 @@ class Stepper:
         min_blocks = 0 if device.is_cpu else CUDA_MIN_BLOCKS
         lanes = {} if device.is_cpu else CUDA_LANES
         det = numerics.deterministic
-        ordered = ORDERED_LAUNCH if ORDERED_LAUNCH is not None else device.is_cuda and ordered_launch(N, device.sm_count)
+        ordered = device.is_cuda and ordered_launch(N, device.sm_count) if ORDERED_LAUNCH is None else ORDERED_LAUNCH
         self.ordered = ordered and not det
         self.kernels = _Kernels(scalar, model.terms(), nine, det, P, self.block, min_blocks=min_blocks,
                                 updates=UPDATES[numerics.integrator], lanes=lanes, ordered=self.ordered)
@@ -314,8 +314,9 @@ class Stepper:
             self.launch_tissue_sums(k, phi, theta, origin)
         if t.force or t.torque:
             # Per-cell integrals are stored, not accumulated: no zeroing needed.
-            self.launch_per_cell(k.force_and_torque, [self.order, phi, theta, origin, *shape, *sums.flat("sums"), self.coefficients,
-                                                      s(2 * m.kappa / m.lambda_), s(1 / m.lambda_), s(1 / m.xi)],
+            self.launch_per_cell(k.force_and_torque, [self.order, phi, theta, origin, *shape, *sums.flat("sums"),
+                                                      self.coefficients, s(2 * m.kappa / m.lambda_), s(1 / m.lambda_),
+                                                      s(1 / m.xi)],
                                  [ws.force, ws.torque, *sums.flat("velocity")])
         self.launch_rate(k, phi, theta, origin, update, y0, h, rate, out)
 
@@ -332,9 +333,9 @@ class Stepper:
         out_phi, out_theta = out or (ws.phi_next, ws.theta_star)
         self.launch_per_cell(
             k.rate_update[update],
-            [self.order, phi, theta, origin, self.Lx, self.Ly, ws.area, ws.force, ws.torque, *sums.flat("sums", "velocity"),
-             self.coefficients, s(4 * m.mu / m.A0), s(1 / m.A0), s(2 * m.kappa / m.lambda_), s(1 / m.xi),
-             y0_phi, y0_theta, s(h), *self.trig, self.N * self.lanes(k.rate_update[update])],
+            [self.order, phi, theta, origin, self.Lx, self.Ly, ws.area, ws.force, ws.torque,
+             *sums.flat("sums", "velocity"), self.coefficients, s(4 * m.mu / m.A0), s(1 / m.A0),
+             s(2 * m.kappa / m.lambda_), s(1 / m.xi), y0_phi, y0_theta, s(h), *self.trig, self.N * self.lanes(k.rate_update[update])],
             [ws.omega, rate_phi, rate_theta, out_phi, out_theta, y0_phi, ws.centre, *new.flat("sums", "sum_phi"),
              *old.arrays()],
         )
