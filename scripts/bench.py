@@ -12,18 +12,23 @@ import itertools
 import math
 import time
 
+import numpy as np
 import warp as wp
 
 wp.config.log_level = 30  # warnings only: no init banner or module-load lines
 
 import warpcell  # noqa: E402
+import warpcell.cell_order  # noqa: E402
 import warpcell.stepper  # noqa: E402
 from warpcell.device import resolve_device  # noqa: E402
 from warpcell.scene import load_preset  # noqa: E402
 
 DEFAULT_BLOCK = warpcell.stepper.CUDA_CELL_BLOCK
 RANDOM_MAX = 60000  # larger scenes start from the triangular lattice
-ORDERS = {"auto": None, "seeded": False, "curve": True}  # --order: warpcell.stepper.ORDERED_LAUNCH
+# --order: warpcell.stepper.ORDERED_LAUNCH, and whether the ordered kernels get the curve's order or the seeded
+# one through the order array ("indirect": what the indirection alone costs)
+ORDERS = {"auto": (None, True), "seeded": (False, True), "curve": (True, True), "indirect": (True, False)}
+SPATIAL_ORDER = warpcell.cell_order.spatial_order
 # the paper preset's model, dt and patch, read from warpcell/scenes/paper.toml (in the rows of session 2
 # its mu was 3 and its patch the automatic 41; mu does not change the cost, the patch does: P^2)
 _PRESET = load_preset("paper")
@@ -69,6 +74,12 @@ def kernel_profile(sim, steps: int = 5) -> None:
         print(f"    {name:40s} {n // steps:3d}/step {t / steps * 1e3:9.1f} us/step")
 
 
+def use_order(order: str) -> None:
+    """Kernels built ordered or not (``ORDERS``), and the order the ordered ones get."""
+    warpcell.stepper.ORDERED_LAUNCH, curve = ORDERS[order]
+    warpcell.cell_order.spatial_order = SPATIAL_ORDER if curve else lambda origin, Lx, rows: np.arange(len(origin))
+
+
 def bench(n_cells: int, device: str, steps: int, precision: str, integrator: str, block: int | None = None,
           deterministic: bool = False, profile: bool = False, max_seconds: float = 10.0, patch: int | None = None,
           sync_every: int = 10, min_blocks: int = 0, lanes: dict[str, int] | None = None, order: str = "auto"):
@@ -80,7 +91,7 @@ def bench(n_cells: int, device: str, steps: int, precision: str, integrator: str
     warpcell.stepper.CUDA_CELL_BLOCK = block or DEFAULT_BLOCK  # the kernels are compiled for the block width
     warpcell.stepper.CUDA_MIN_BLOCKS = min_blocks  # and their launch bounds
     warpcell.stepper.CUDA_LANES = lanes or {}  # and single kernels' own widths
-    warpcell.stepper.ORDERED_LAUNCH = ORDERS[order]  # and for serving cells in space order or as seeded
+    use_order(order)  # and for serving cells in space order or as seeded
     sim = warpcell.Simulation.seeded(n_cells, L, L, params, init=init, seed=1, device=device)
     sim.relax(1.0)  # compiles the passive kernels and smooths the sharp discs
     sim.step(sim.numerics.check_every)  # compiles the active kernels, records the CUDA graph
@@ -164,8 +175,9 @@ def main(argv=None):
     ap.add_argument("--block", type=int, nargs="+", default=[None],
                     help="threads per cell (default: 1 on CPU, warpcell.stepper.cuda_cell_block on CUDA: 128 or 256 by scene size)")
     ap.add_argument("--order", choices=list(ORDERS), nargs="+", default=["auto"],
-                    help="blocks serve cells as seeded, along a space-filling curve (warpcell/cell_order.py), or "
-                         "as warpcell.stepper.ordered_launch picks by scene size (auto)")
+                    help="blocks serve cells as seeded, along a space-filling curve (warpcell/cell_order.py), "
+                         "as seeded through the ordered kernels (indirect), or as warpcell.stepper.ordered_launch "
+                         "picks by scene size (auto)")
     ap.add_argument("--lanes", type=parse_lanes, nargs="+", default=[{}],
                     help="kernels at widths of their own (warpcell.stepper.CUDA_LANES), one set per run: "
                          "'forces=224,predict=160'; '-' for none")

@@ -19,7 +19,7 @@ wp.config.log_level = 30
 
 import warpcell  # noqa: E402
 import warpcell.stepper  # noqa: E402
-from bench import ORDERS, PAPER, kernel_profile  # noqa: E402
+from bench import ORDERS, PAPER, kernel_profile, use_order  # noqa: E402
 
 
 def main(argv=None):
@@ -29,7 +29,7 @@ def main(argv=None):
     ap.add_argument("--order", choices=list(ORDERS), default="auto", help="as bench.py --order")
     args = ap.parse_args(argv)
     L = int(round(400 * math.sqrt(args.cells / 896)))
-    warpcell.stepper.ORDERED_LAUNCH = ORDERS[args.order]
+    use_order(args.order)
     if args.block:
         warpcell.stepper.CUDA_CELL_BLOCK = args.block  # the kernels are compiled for the block width
     sim = warpcell.Simulation.seeded(args.cells, L, L, PAPER, seed=1, device="cuda")
