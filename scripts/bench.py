@@ -25,10 +25,27 @@ from warpcell.scene import load_preset  # noqa: E402
 
 DEFAULT_BLOCK = warpcell.stepper.CUDA_CELL_BLOCK
 RANDOM_MAX = 60000  # larger scenes start from the triangular lattice
-# --order: warpcell.stepper.ORDERED_LAUNCH, and whether the ordered kernels get the curve's order or the seeded
-# one through the order array ("indirect": what the indirection alone costs)
-ORDERS = {"auto": (None, True), "seeded": (False, True), "curve": (True, True), "indirect": (True, False)}
 SPATIAL_ORDER = warpcell.cell_order.spatial_order
+
+
+def seeded_order(origin, Lx, rows):
+    return np.arange(len(origin))
+
+
+def band_order(origin, Lx, rows):
+    """A trial order: bands one cell spacing high, walked left to right and back (boustrophedon), as a
+    triangular start is seeded row by row."""
+    origin = np.asarray(origin)
+    spacing = np.sqrt(Lx * rows / len(origin))
+    band = np.floor((origin[:, 1] + origin[:, 2]) / spacing).astype(np.int64)
+    x = np.where(band % 2 == 0, origin[:, 0], -origin[:, 0])
+    return np.lexsort((x, band)).astype(np.int32)
+
+
+# --order: warpcell.stepper.ORDERED_LAUNCH, and the order the ordered kernels get: the curve's, the seeded one
+# ("indirect": what the indirection alone costs) or bands
+ORDERS = {"auto": (None, SPATIAL_ORDER), "seeded": (False, None), "curve": (True, SPATIAL_ORDER),
+          "indirect": (True, seeded_order), "bands": (True, band_order)}
 # the paper preset's model, dt and patch, read from warpcell/scenes/paper.toml (in the rows of session 2
 # its mu was 3 and its patch the automatic 41; mu does not change the cost, the patch does: P^2)
 _PRESET = load_preset("paper")
@@ -76,8 +93,8 @@ def kernel_profile(sim, steps: int = 5) -> None:
 
 def use_order(order: str) -> None:
     """Kernels built ordered or not (``ORDERS``), and the order the ordered ones get."""
-    warpcell.stepper.ORDERED_LAUNCH, curve = ORDERS[order]
-    warpcell.cell_order.spatial_order = SPATIAL_ORDER if curve else lambda origin, Lx, rows: np.arange(len(origin))
+    warpcell.stepper.ORDERED_LAUNCH, spatial_order = ORDERS[order]
+    warpcell.cell_order.spatial_order = spatial_order or SPATIAL_ORDER
 
 
 def bench(n_cells: int, device: str, steps: int, precision: str, integrator: str, block: int | None = None,
@@ -176,7 +193,7 @@ def main(argv=None):
                     help="threads per cell (default: 1 on CPU, warpcell.stepper.cuda_cell_block on CUDA: 128 or 256 by scene size)")
     ap.add_argument("--order", choices=list(ORDERS), nargs="+", default=["auto"],
                     help="blocks serve cells as seeded, along a space-filling curve (warpcell/cell_order.py), "
-                         "as seeded through the ordered kernels (indirect), or as warpcell.stepper.ordered_launch "
+                         "as seeded through the ordered kernels (indirect), in bands (a trial), or as warpcell.stepper.ordered_launch "
                          "picks by scene size (auto)")
     ap.add_argument("--lanes", type=parse_lanes, nargs="+", default=[{}],
                     help="kernels at widths of their own (warpcell.stepper.CUDA_LANES), one set per run: "
