@@ -29,7 +29,8 @@ SPATIAL_ORDER = warpcell.cell_order.spatial_order
 
 
 def seeded_order(origin, Lx, rows):
-    return np.arange(len(origin))
+    """The cells as seeded, through the order array."""
+    return np.arange(len(origin), dtype=np.int32)
 
 
 def band_order(origin, Lx, rows):
@@ -44,7 +45,7 @@ def band_order(origin, Lx, rows):
 
 # --order: warpcell.stepper.ORDERED_LAUNCH, and the order the ordered kernels get: the curve's, the seeded one
 # ("indirect": what the indirection alone costs) or bands
-ORDERS = {"auto": (None, SPATIAL_ORDER), "seeded": (False, None), "curve": (True, SPATIAL_ORDER),
+ORDERS = {"auto": (None, SPATIAL_ORDER), "seeded": (False, SPATIAL_ORDER), "curve": (True, SPATIAL_ORDER),
           "indirect": (True, seeded_order), "bands": (True, band_order)}
 # the paper preset's model, dt and patch, read from warpcell/scenes/paper.toml (in the rows of session 2
 # its mu was 3 and its patch the automatic 41; mu does not change the cost, the patch does: P^2)
@@ -94,7 +95,7 @@ def kernel_profile(sim, steps: int = 5) -> None:
 def use_order(order: str) -> None:
     """Kernels built ordered or not (``ORDERS``), and the order the ordered ones get."""
     warpcell.stepper.ORDERED_LAUNCH, spatial_order = ORDERS[order]
-    warpcell.cell_order.spatial_order = spatial_order or SPATIAL_ORDER
+    warpcell.cell_order.spatial_order = spatial_order
 
 
 def bench(n_cells: int, device: str, steps: int, precision: str, integrator: str, block: int | None = None,
