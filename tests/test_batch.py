@@ -5,6 +5,7 @@ import pytest
 
 import warpcell
 from conftest import ACTIVE
+from warpcell import stepper
 from warpcell.errors import ParameterError
 
 PARAMS = {**ACTIVE, "R": 5.0, "zeta": 0.03}
@@ -49,6 +50,24 @@ def test_replica_in_batch_equals_replica_alone(device):
         start += n
     for b, replica in enumerate(batch.unbatch()):
         assert replica.n_cells == sizes[b] and replica.step_count == batch.step_count
+
+
+def test_batch_in_space_order_equals_batch_as_seeded(device, monkeypatch):
+    """A batch's blocks along the space-filling curve of the stacked replicas (what 100 paper scenes get on a
+    GPU: their 89 600 cells outnumber one wave) change no replica's result beyond summation order."""
+    out = []
+    for ordered in (False, True):
+        monkeypatch.setattr(stepper, "ORDERED_LAUNCH", ordered)
+        batch = warpcell.Simulation.batch([_seeded_with(r[0], device, r[1], *r[2:]) for r in REPLICAS])
+        assert batch.stepper.ordered == ordered
+        batch.relax(2.0)
+        batch.step(30)
+        if ordered:
+            order = batch.stepper.order.numpy()
+            assert sorted(order) == list(range(batch.n_cells)) and not np.array_equal(order, np.arange(batch.n_cells))
+        out.append((batch.cell_fields(), batch.theta, batch.tissue_fields()["sigma_xy"]))
+    for a, b in zip(*out):
+        assert np.abs(a - b).max() <= 1e-12 * np.abs(a).max()
 
 
 @pytest.mark.parametrize("other", [{"kappa": 0.1}, {"zeta": 0.0}, {"mu": 2.0}, {"gamma": 0.0}])
