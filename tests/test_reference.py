@@ -83,14 +83,17 @@ def test_block_sizes_agree(active_start, device, monkeypatch):
         assert _rel(out[0][0], fields) < 1e-12 and _rel(out[0][1], theta) < 1e-12
 
 
-def test_cell_order_changes_no_result(active_start, device, monkeypatch):
+@pytest.mark.parametrize("integrator", ["heun", "euler", "rkl2"])
+def test_cell_order_changes_no_result(active_start, device, monkeypatch, integrator):
     """Blocks serving cell b (unordered kernels), the cells along the space-filling curve (``Stepper.reorder``,
-    which ``step`` calls) or in a shuffled order: the same cells, only summed in another order at shared sites."""
+    which ``step`` calls) or in a shuffled order: the same cells, only summed in another order at shared sites,
+    with every integrator's rate kernels."""
     phi, theta = active_start
     out = []
     for ordered, shuffle in ((False, False), (True, False), (True, True)):
         monkeypatch.setattr(stepper, "ORDERED_LAUNCH", ordered)
-        sim = warpcell.Simulation.from_fields(phi, theta, ACTIVE, device=device, dtype="float64")
+        sim = warpcell.Simulation.from_fields(phi, theta, {**ACTIVE, "integrator": integrator}, device=device,
+                                              dtype="float64")
         assert sim.stepper.ordered == ordered
         curve = stepper.cell_order.spatial_order(sim.state.origin.numpy(), sim.state.Lx, sim.state.Ly)
         sim.step(1)
