@@ -194,8 +194,8 @@ def main(argv=None):
                     help="threads per cell (default: 1 on CPU, warpcell.stepper.cuda_cell_block on CUDA: 128 or 256 by scene size)")
     ap.add_argument("--order", choices=list(ORDERS), nargs="+", default=["auto"],
                     help="blocks serve cells as seeded, along a space-filling curve (warpcell/cell_order.py), "
-                         "as seeded through the ordered kernels (indirect), in bands (a trial), or as warpcell.stepper.ordered_launch "
-                         "picks by scene size (auto)")
+                         "as seeded through the ordered kernels (indirect), in bands (a trial), or as "
+                         "warpcell.stepper.ordered_launch picks by scene size (auto)")
     ap.add_argument("--lanes", type=parse_lanes, nargs="+", default=[{}],
                     help="kernels at widths of their own (warpcell.stepper.CUDA_LANES), one set per run: "
                          "'forces=224,predict=160'; '-' for none")
