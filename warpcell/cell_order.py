@@ -5,7 +5,7 @@ compact region of the lattice.
 In the order they were seeded (at random), the ~10³ blocks resident at once touch patches spread over the
 whole lattice: at 14 336 cells, 528 resident blocks touch ~74 MB of lattice sums, more than an H100's 50 MB L2;
 along the curve they cover one compact region, ~11 MB, whatever the scene's size (``scripts/cell_locality.py``,
-a model). Measured on an H100 at 14 336 random cells: L2 hit rate 40-43 % -> 76-83 %, 502 -> 822 steps/s
+a model). Measured on an H100 at 14 336 random cells: L2 hit rate 39-43 % -> 76-83 %, 502 -> 822 steps/s
 (docs/BENCHMARKS.md, session 12).
 The order changes only which block computes which cell, never what is computed; sums over cells that meet
 at a site are reduced in another order, so results change by rounding, as they do between any two runs
