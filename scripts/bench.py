@@ -22,6 +22,7 @@ import warpcell.cell_order  # noqa: E402
 import warpcell.stepper  # noqa: E402
 from warpcell.device import resolve_device  # noqa: E402
 from warpcell.scene import load_preset  # noqa: E402
+from cell_locality import band_order  # noqa: E402  (a trial order, beside the model that predicts it)
 
 DEFAULT_BLOCK = warpcell.stepper.CUDA_CELL_BLOCK
 RANDOM_MAX = 60000  # larger scenes start from the triangular lattice
@@ -31,16 +32,6 @@ SPATIAL_ORDER = warpcell.cell_order.spatial_order
 def seeded_order(origin, Lx, rows):
     """The cells as seeded, through the order array."""
     return np.arange(len(origin), dtype=np.int32)
-
-
-def band_order(origin, Lx, rows):
-    """A trial order: bands one cell spacing high, walked left to right and back (boustrophedon), as a
-    triangular start is seeded row by row."""
-    origin = np.asarray(origin)
-    spacing = np.sqrt(Lx * rows / len(origin))
-    band = np.floor((origin[:, 1] + origin[:, 2]) / spacing).astype(np.int64)
-    x = np.where(band % 2 == 0, origin[:, 0], -origin[:, 0])
-    return np.lexsort((x, band)).astype(np.int32)
 
 
 # --order: warpcell.stepper.ORDERED_LAUNCH, and the order the ordered kernels get: the curve's, the seeded one

@@ -1,6 +1,8 @@
-"""The lattice a GPU's resident blocks touch at once, with cells served as seeded or along the Z-order curve
-(``warpcell.cell_order``): for each run of ``resident`` consecutive blocks, the distinct lattice sites under
-their patches, in MB of the lattice fields a Heun evaluation reads and writes per site, against the card's L2.
+"""The lattice a GPU's resident blocks touch at once, with cells served as seeded, along the Z-order curve
+(``warpcell.cell_order``) or in bands (a trial order, ``bench.py --order bands``): for each run of ``resident``
+consecutive blocks, the distinct lattice sites under their patches, in MB of the lattice fields a Heun evaluation
+reads and writes per site, against the card's L2; and how many of those blocks' patches cover a touched site on
+average (the blocks that add into one site at the same time).
 
     python scripts/cell_locality.py --cells 896 14336 114688 --resident 528 1056
 
@@ -20,17 +22,30 @@ from warpcell import cell_order, initial
 SITE_BYTES = 3 * 16 + 3 * 4 + 3 * 8  # three sets of float4 sums, sum phi and float2 velocity (float32)
 
 
-def working_sets(origin: np.ndarray, order: np.ndarray, L: int, P: int, resident: int) -> np.ndarray:
-    """MB of lattice fields under the patches of each run of ``resident`` consecutive blocks."""
+def band_order(origin: np.ndarray, Lx: int, rows: int) -> np.ndarray:
+    """A trial order: bands one cell spacing high, walked left to right and back (boustrophedon), as a
+    triangular start is seeded row by row (arguments as ``cell_order.spatial_order``)."""
+    origin = np.asarray(origin)
+    spacing = np.sqrt(Lx * rows / len(origin))
+    band = np.floor((origin[:, 1] + origin[:, 2]) / spacing).astype(np.int64)
+    x = np.where(band % 2 == 0, origin[:, 0], -origin[:, 0])
+    return np.lexsort((x, band)).astype(np.int32)
+
+
+def working_sets(origin: np.ndarray, order: np.ndarray, L: int, P: int, resident: int):
+    """For each run of ``resident`` consecutive blocks: MB of lattice fields under their patches, and the
+    mean number of their patches over a site they touch."""
     offs = np.arange(P)
-    sizes = []
+    sizes, cover = [], []
     for start in range(0, len(order) - resident + 1, resident):
         cells = order[start:start + resident]
         rows = (origin[cells, 1, None] + offs) % L  # (cells, P)
         cols = (origin[cells, 0, None] + offs) % L
         sites = (rows[:, :, None] * L + cols[:, None, :]).ravel()
-        sizes.append(np.unique(sites).size * SITE_BYTES / 1e6)
-    return np.array(sizes)
+        n_sites = np.unique(sites).size
+        sizes.append(n_sites * SITE_BYTES / 1e6)
+        cover.append(sites.size / n_sites)
+    return np.array(sizes), np.array(cover)
 
 
 def main(argv=None):
@@ -48,10 +63,12 @@ def main(argv=None):
         for resident in args.resident:
             if resident > n:
                 continue
-            for name, order in (("seeded", np.arange(n)), ("Z-order", cell_order.spatial_order(origin, L, L))):
-                ws = working_sets(origin, order, L, args.patch, resident)
+            for name, order in (("seeded", np.arange(n)), ("Z-order", cell_order.spatial_order(origin, L, L)),
+                                ("bands", band_order(origin, L, L))):
+                ws, cover = working_sets(origin, order, L, args.patch, resident)
                 print(f"N={n:>7} L={L:>5} ({'random' if n <= 20000 else 'triangular'}) resident={resident:>5} "
-                      f"{name:8s}: {ws.mean():7.1f} MB touched at once (max {ws.max():6.1f}) of {lattice:7.1f} MB")
+                      f"{name:8s}: {ws.mean():7.1f} MB touched at once (max {ws.max():6.1f}) of {lattice:7.1f} MB, "
+                      f"{cover.mean():5.2f} patches per touched site")
 
 
 if __name__ == "__main__":
