@@ -14,6 +14,7 @@ echo "== 14336 256 lanes"; in_tree timeout 60 $B --cells 14336 --steps 2000 --or
 echo "== 114688 128 lanes"; in_tree timeout 90 $B --cells 114688 --steps 300 --order curve bands --block 128
 echo "== 14336 128 lanes"; in_tree timeout 60 $B --cells 14336 --steps 2000 --order curve bands --block 128
 echo "== 896 indirect"; in_tree timeout 60 $B --cells 896 --steps 2000 --order seeded indirect
+echo "== 896 predict=160, two rounds"; in_tree timeout 60 $B --cells 896 --steps 2000 --lanes - predict=160 - predict=160
 echo "== 100 replicas (batched: 89 600 cells, so in space order since session 12)"; in_tree timeout 120 $B --cells --replicas 100 --steps 200
 } 2>&1 | grep -v "^Warp\|^Module" | tee $OUT/c.log
 date -u
