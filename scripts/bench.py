@@ -22,11 +22,21 @@ import warpcell.cell_order  # noqa: E402
 import warpcell.stepper  # noqa: E402
 from warpcell.device import resolve_device  # noqa: E402
 from warpcell.scene import load_preset  # noqa: E402
-from cell_locality import band_order  # noqa: E402  (a trial order, beside the model that predicts it)
 
 DEFAULT_BLOCK = warpcell.stepper.CUDA_CELL_BLOCK
 RANDOM_MAX = 60000  # larger scenes start from the triangular lattice
 SPATIAL_ORDER = warpcell.cell_order.spatial_order
+
+
+def band_order(origin: np.ndarray, Lx: int, rows: int) -> np.ndarray:
+    """A trial order: bands one cell spacing high, walked left to right and back (boustrophedon), as a
+    triangular start is seeded row by row (arguments as ``cell_order.spatial_order``;
+    ``scripts/cell_locality.py`` models it)."""
+    origin = np.asarray(origin)
+    spacing = np.sqrt(Lx * rows / len(origin))
+    band = np.floor((origin[:, 1] + origin[:, 2]) / spacing).astype(np.int64)
+    x = np.where(band % 2 == 0, origin[:, 0], -origin[:, 0])
+    return np.lexsort((x, band)).astype(np.int32)
 
 
 def seeded_order(origin, Lx, rows):

@@ -17,19 +17,10 @@ import math
 
 import numpy as np
 
+from bench import RANDOM_MAX, band_order  # the scenes bench.py runs, and its trial order
 from warpcell import cell_order, initial
 
 SITE_BYTES = 3 * 16 + 3 * 4 + 3 * 8  # three sets of float4 sums, sum phi and float2 velocity (float32)
-
-
-def band_order(origin: np.ndarray, Lx: int, rows: int) -> np.ndarray:
-    """A trial order: bands one cell spacing high, walked left to right and back (boustrophedon), as a
-    triangular start is seeded row by row (arguments as ``cell_order.spatial_order``)."""
-    origin = np.asarray(origin)
-    spacing = np.sqrt(Lx * rows / len(origin))
-    band = np.floor((origin[:, 1] + origin[:, 2]) / spacing).astype(np.int64)
-    x = np.where(band % 2 == 0, origin[:, 0], -origin[:, 0])
-    return np.lexsort((x, band)).astype(np.int32)
 
 
 def working_sets(origin: np.ndarray, order: np.ndarray, L: int, P: int, resident: int):
@@ -56,7 +47,8 @@ def main(argv=None):
     args = ap.parse_args(argv)
     for n in args.cells:
         L = int(round(400 * math.sqrt(n / 896)))
-        centres = initial.random_centres(n, L, L, seed=1) if n <= 20000 else initial.triangular_centres(n, L, L)
+        random = n <= RANDOM_MAX
+        centres = initial.random_centres(n, L, L, seed=1) if random else initial.triangular_centres(n, L, L)
         origin = np.concatenate([(np.floor(centres).astype(np.int64) - args.patch // 2) % L,
                                  np.zeros((n, 1), np.int64)], axis=1)
         lattice = L * L * SITE_BYTES / 1e6
@@ -66,7 +58,7 @@ def main(argv=None):
             for name, order in (("seeded", np.arange(n)), ("Z-order", cell_order.spatial_order(origin, L, L)),
                                 ("bands", band_order(origin, L, L))):
                 ws, cover = working_sets(origin, order, L, args.patch, resident)
-                print(f"N={n:>7} L={L:>5} ({'random' if n <= 20000 else 'triangular'}) resident={resident:>5} "
+                print(f"N={n:>7} L={L:>5} ({'random' if random else 'triangular'}) resident={resident:>5} "
                       f"{name:8s}: {ws.mean():7.1f} MB touched at once (max {ws.max():6.1f}) of {lattice:7.1f} MB, "
                       f"{cover.mean():5.2f} patches per touched site")
 
