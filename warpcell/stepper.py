@@ -45,19 +45,24 @@ UPDATES = {"heun": (rates.Update.PREDICT, rates.Update.CORRECT), "euler": (rates
            "rkl2": (rates.Update.STAGE, rates.Update.RATE)}
 
 
+def one_wave(cells: int, sm_count: int) -> bool:
+    """Whether one block per cell fits the card in a single wave at 128 lanes (the kernels hold 40-64 registers
+    a thread, so 8 such blocks per SM): the scene size both launch rules below turn on."""
+    return cells <= 8 * sm_count
+
+
 def cuda_cell_block(cells: int, sm_count: int) -> int:
-    """Threads per cell on CUDA: 128 where one block per cell fits the card in a single wave at 128 lanes
-    (the kernels hold 40-64 registers a thread, so 8 such blocks per SM), else 256. H100, session 8: the
+    """Threads per cell on CUDA: 128 within one wave (``one_wave``), else 256. H100, session 8: the
     896-cell paper scene takes 11 000 steps/s with 128 lanes and 10 000-10 300 with 256; 14 336 cells
     458 with 128 and 485 with 256 (docs/BENCHMARKS.md)."""
-    return 128 if cells <= 8 * sm_count else 256
+    return 128 if one_wave(cells, sm_count) else 256
 
 
 def ordered_launch(cells: int, sm_count: int) -> bool:
-    """Serve cells in space order on CUDA where they outnumber one wave of blocks (8 per SM): the blocks in flight
-    then touch more lattice sums than the L2 holds, as seeded (``scripts/cell_locality.py``); below, the
+    """Serve cells in space order on CUDA where they outnumber one wave of blocks (``one_wave``): the blocks in
+    flight then touch more lattice sums than the L2 holds, as seeded (``scripts/cell_locality.py``); below, the
     whole lattice fits and the order would only add a dependent load at each block's start."""
-    return cells > 8 * sm_count
+    return not one_wave(cells, sm_count)
 
 
 def cell_coefficients(model: ModelParameters) -> list[float]:
@@ -335,7 +340,8 @@ class Stepper:
             k.rate_update[update],
             [self.order, phi, theta, origin, self.Lx, self.Ly, ws.area, ws.force, ws.torque,
              *sums.flat("sums", "velocity"), self.coefficients, s(4 * m.mu / m.A0), s(1 / m.A0),
-             s(2 * m.kappa / m.lambda_), s(1 / m.xi), y0_phi, y0_theta, s(h), *self.trig, self.N * self.lanes(k.rate_update[update])],
+             s(2 * m.kappa / m.lambda_), s(1 / m.xi), y0_phi, y0_theta, s(h), *self.trig,
+             self.N * self.lanes(k.rate_update[update])],
             [ws.omega, rate_phi, rate_theta, out_phi, out_theta, y0_phi, ws.centre, *new.flat("sums", "sum_phi"),
              *old.arrays()],
         )
