@@ -45,6 +45,10 @@ GAMMAS = [0.01, 0.025, 0.05, 0.1]
 LAMBDAS = [2.0, 4.0]
 MUS = [1.0, 3.0, 10.0, 30.0, 100.0]
 KAPPAS = [0.05, 0.2, 0.5, 1.0, 2.0]
+# Activity: the paper's range of zeta is +-3e-4 to +-8e-2 (extensile > 0); K and J at the scene files' values, mu = 10
+# as in the paper preset (mu = 3 dissolves active cells at zeta = 0.02, warpcell/scenes/bend.toml).
+ZETAS = [-0.08, -0.05, -0.02, -0.01, 0.01, 0.02, 0.05, 0.08]
+ACTIVE = {"mu": 10.0, "K": 2e-5, "J": 4e-3}
 
 
 def disc(L: int, centre, radius: float) -> np.ndarray:
@@ -103,7 +107,7 @@ def find_limit(scene, params, integrator, stencil, dtype, T, rtol, device="cpu")
     t0 = time.perf_counter()
     runs = 0
     row = dict(scene=scene, integrator=integrator, stencil=stencil, dtype=dtype, gamma=g, **{"lambda": lam},
-               mu=p["mu"], kappa=p["kappa"], gamma_lambda=g * lam, dt_est=est, dt_lin=lin, T=T)
+               mu=p["mu"], kappa=p["kappa"], zeta=p["zeta"], gamma_lambda=g * lam, dt_est=est, dt_lin=lin, T=T)
     lo = 0.3 * est
     ok, msg = run_once(scene, p, lo, T, dtype, device)
     runs += 1
@@ -163,7 +167,7 @@ def _job(args):
     row = find_limit(scene, params, integrator, stencil, dtype, T, rtol)
     row["sweep"] = kind
     print(f"[{kind}] {scene:6s} {integrator:5s} {stencil} g={row['gamma']:<6g} lam={row['lambda']:<3g} "
-          f"mu={row['mu']:<5g} kappa={row['kappa']:<5g}  dt_c={row['dt_c']:.4g}  est={row['dt_est']:.4g}  "
+          f"mu={row['mu']:<5g} kappa={row['kappa']:<5g} zeta={row['zeta']:<5g}  dt_c={row['dt_c']:.4g}  est={row['dt_est']:.4g}  "
           f"dt_c/est={row['ratio_est']:.3f}  dt_c/lin={row['ratio_lin']:.3f}  {row['cause_hi']}  "
           f"mono={row['monotone']}  ({row['runs']} runs, {row['seconds']} s)", flush=True)
     return row
@@ -184,15 +188,17 @@ def jobs(quick: bool, dtype: str, T: float, rtol: float):
         out.append(("mu", scene, {**BASE, "mu": mu}, integ, st, dtype, T, rtol))
     for (integ, st), kappa in itertools.product(METHODS[:2], KAPPAS):  # repulsion acts between cells only
         out.append(("kappa", "tissue", {**BASE, "kappa": kappa}, integ, st, dtype, T, rtol))
+    for (integ, st), zeta in itertools.product(METHODS[:2], ZETAS):  # active stress and flow act in the tissue
+        out.append(("zeta", "tissue", {**BASE, **ACTIVE, "zeta": zeta}, integ, st, dtype, T, rtol))
     return out
 
 
-FIELDS = ["sweep", "scene", "integrator", "stencil", "dtype", "gamma", "lambda", "mu", "kappa", "gamma_lambda",
+FIELDS = ["sweep", "scene", "integrator", "stencil", "dtype", "gamma", "lambda", "mu", "kappa", "zeta", "gamma_lambda",
           "dt_est", "dt_lin", "dt_c", "dt_hi", "ratio_est", "ratio_lin", "cause_hi", "monotone", "T", "runs",
           "seconds", "message"]
 
 
-NUMERIC = {"gamma", "lambda", "mu", "kappa", "gamma_lambda", "dt_est", "dt_lin", "dt_c", "dt_hi", "ratio_est",
+NUMERIC = {"gamma", "lambda", "mu", "kappa", "zeta", "gamma_lambda", "dt_est", "dt_lin", "dt_c", "dt_hi", "ratio_est",
            "ratio_lin", "T"}
 
 
@@ -202,7 +208,7 @@ def plot(rows, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.8))
+    fig, axes = plt.subplots(1, 4, figsize=(20, 4.8))
     ax = axes[0]
     gl = np.array(sorted({r["gamma_lambda"] for r in rows if r["sweep"] == "gamma_lambda"}))
     if len(gl):
@@ -222,7 +228,7 @@ def plot(rows, path):
     ax.set(xscale="log", yscale="log", xlabel="γλ", ylabel="largest stable Δt",
            title="Δt_c vs γλ (μ = 3; 10 at γ = 0.1); Euler ≈ Heun")
     ax.legend(fontsize=6, ncol=2)
-    for ax, sweep, key in ((axes[1], "mu", "mu"), (axes[2], "kappa", "kappa")):
+    for ax, sweep, key in ((axes[1], "mu", "mu"), (axes[2], "kappa", "kappa"), (axes[3], "zeta", "zeta")):
         for (scene, integ, st) in sorted({(r["scene"], r["integrator"], r["stencil"]) for r in rows if r["sweep"] == sweep}):
             sel = sorted((r for r in rows if r["sweep"] == sweep and r["scene"] == scene and r["integrator"] == integ
                           and r["stencil"] == st and np.isfinite(r["dt_c"])), key=lambda r: r[key])
@@ -230,8 +236,9 @@ def plot(rows, path):
                 ax.plot([r[key] for r in sel], [r["dt_c"] for r in sel], "-", marker=markers[scene],
                         color=colours[(integ, st)], label=f"{integ} {st} {scene}")
         ax.axhline(1 / (8 * 0.05 * 4), color="k", ls="--", lw=1, label="1/(8γλ)")
-        ax.set(xscale="log", yscale="log", xlabel=key if key != "mu" else "μ", ylabel="largest stable Δt",
-               title=f"Δt_c vs {'μ' if key == 'mu' else 'κ'} at γ = 0.05, λ = 4")
+        symbol = {"mu": "μ", "kappa": "κ", "zeta": "ζ"}[key]
+        ax.set(xscale="linear" if key == "zeta" else "log", yscale="log", xlabel=symbol, ylabel="largest stable Δt",
+               title=f"Δt_c vs {symbol} at γ = 0.05, λ = 4" + (" (μ = 10, K, J of the scenes)" if key == "zeta" else ""))
         ax.legend(fontsize=7)
     from matplotlib.ticker import NullFormatter
 

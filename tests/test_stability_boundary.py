@@ -164,3 +164,36 @@ def test_rkl2_boundary(stages):
     sim = lone_cell(1.1 * dt_c, "float64", integrator="rkl2", stages=stages)
     with pytest.raises(StabilityError):
         sim.step(n_steps(1.1 * dt_c))
+
+
+# Activity at the top of the paper's range (|zeta| = 0.08, K = 2e-5, J = 4e-3, mu = 10: scripts/stability_map.py's
+# sweep=zeta rows, 2026-12-14, float64, the 16-cell tissue above) leaves Heun's limit where the passive tissue has it
+# (0.6015 at zeta = +0.08, 0.5977 passive at mu = 10), but cuts Euler's to 0.3836. A likely reason (not checked): the
+# active flow puts eigenvalues off the negative real axis, where Euler's stability disc is narrower than Heun's region.
+DT_C_ACTIVE = {"heun": 0.6015, "euler": 0.3836}
+
+
+def active_tissue(dt, integrator):
+    params = {**PAPER_PASSIVE, "mu": 10.0, "zeta": 0.08, "K": 2e-5, "J": 4e-3, "integrator": integrator, "dt": dt}
+    return warpcell.Simulation.seeded(16, 54, 54, params, seed=1, device="cpu", dtype="float64")
+
+
+@pytest.mark.parametrize("integrator", sorted(DT_C_ACTIVE))
+def test_active_tissue_boundary(integrator):
+    dt_c = DT_C_ACTIVE[integrator]
+    sim = active_tissue(0.9 * dt_c, integrator)
+    sim.step(n_steps(0.9 * dt_c))
+    assert np.all(np.isfinite(sim.cell_fields()))
+    sim = active_tissue(1.1 * dt_c, integrator)
+    with pytest.raises(StabilityError):
+        sim.step(n_steps(1.1 * dt_c))
+
+
+def test_activity_costs_euler_stability_not_heun():
+    """At 0.45, between the two active limits, Heun runs the active tissue and Euler blows up; the passive tissue
+    runs with either (its Euler limit is Heun's, 0.5977 at mu = 10), so it is the activity that makes the difference."""
+    active_tissue(0.45, "heun").step(n_steps(0.45))
+    with pytest.raises(StabilityError):
+        active_tissue(0.45, "euler").step(n_steps(0.45))
+    passive = {**PAPER_PASSIVE, "mu": 10.0, "integrator": "euler", "dt": 0.45}
+    warpcell.Simulation.seeded(16, 54, 54, passive, seed=1, device="cpu", dtype="float64").step(n_steps(0.45))
