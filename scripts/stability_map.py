@@ -238,7 +238,7 @@ def plot(rows, path):
         ax.axhline(1 / (8 * 0.05 * 4), color="k", ls="--", lw=1, label="1/(8γλ)")
         symbol = {"mu": "μ", "kappa": "κ", "zeta": "ζ"}[key]
         ax.set(xscale="linear" if key == "zeta" else "log", yscale="log", xlabel=symbol, ylabel="largest stable Δt",
-               title=f"Δt_c vs {symbol} at γ = 0.05, λ = 4" + (" (μ = 10, K, J of the scenes)" if key == "zeta" else ""))
+               title=f"Δt_c vs {symbol} at γ = 0.05, λ = 4" + (", μ = 10" if key == "zeta" else ""))
         ax.legend(fontsize=7)
     from matplotlib.ticker import NullFormatter
 
