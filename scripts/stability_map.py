@@ -1,6 +1,6 @@
 """Stability map: the largest stable time step of each explicit method, by bisection with the blow-up detector.
 
-For each method (integrator heun|euler x stencil 5pt|9pt) and each parameter point, a run of fixed simulated
+For each method (integrator heun|euler x stencil 5pt|9pt; RKL2 with 5 stages in the activity sweep) and each point, a run of fixed simulated
 time T (default 100 time units, but at least 200 steps) is either *stable* (it reaches T without ``StabilityError``) or *unstable*
 (the detector fires).  Starting from a stable step (0.3 x the estimate 1/(8 gamma lambda) of MODEL.md §6,
 which must pass; if it does not, the point is rerun at 0.05 x the estimate and reported as a
@@ -188,7 +188,7 @@ def jobs(quick: bool, dtype: str, T: float, rtol: float):
         out.append(("mu", scene, {**BASE, "mu": mu}, integ, st, dtype, T, rtol))
     for (integ, st), kappa in itertools.product(METHODS[:2], KAPPAS):  # repulsion acts between cells only
         out.append(("kappa", "tissue", {**BASE, "kappa": kappa}, integ, st, dtype, T, rtol))
-    for (integ, st), zeta in itertools.product(METHODS[:2], ZETAS):  # active stress and flow act in the tissue
+    for (integ, st), zeta in itertools.product(METHODS[:2] + [("rkl2", "5pt")], ZETAS):  # active flow is in tissues
         out.append(("zeta", "tissue", {**BASE, **ACTIVE, "zeta": zeta}, integ, st, dtype, T, rtol))
     return out
 
@@ -216,7 +216,8 @@ def plot(rows, path):
         ax.plot(xs, 1 / (8 * xs), "k--", lw=1, label="1/(8γλ) (MODEL.md §6)")
         ax.plot(xs, 1.5 / (8 * xs), "k:", lw=1, label="1.5/(8γλ) (9pt checkerboard)")
     markers = {"lone": "o", "tissue": "s"}
-    colours = {("heun", "5pt"): "C0", ("euler", "5pt"): "C1", ("heun", "9pt"): "C2", ("euler", "9pt"): "C3"}
+    colours = {("heun", "5pt"): "C0", ("euler", "5pt"): "C1", ("heun", "9pt"): "C2", ("euler", "9pt"): "C3",
+               ("rkl2", "5pt"): "C4"}
     for (scene, integ, st) in sorted({(r["scene"], r["integrator"], r["stencil"]) for r in rows if r["sweep"] == "gamma_lambda"}):
         for lam, ls in ((2.0, "-"), (4.0, "-.")):
             sel = sorted((r for r in rows if r["sweep"] == "gamma_lambda" and r["scene"] == scene and r["integrator"] == integ

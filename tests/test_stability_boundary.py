@@ -166,25 +166,26 @@ def test_rkl2_boundary(stages):
         sim.step(n_steps(1.1 * dt_c))
 
 
-# Activity at the top of the paper's range (|zeta| = 0.08, K = 2e-5, J = 4e-3, mu = 10: scripts/stability_map.py's
-# sweep=zeta rows, 2026-12-14, float64, the 16-cell tissue above) leaves Heun's limit where the passive tissue has it
-# (0.6015 at zeta = +0.08, 0.5977 passive at mu = 10), but cuts Euler's to 0.3836. A likely reason (not checked): the
-# active flow puts eigenvalues off the negative real axis, where Euler's stability disc is narrower than Heun's region.
-DT_C_ACTIVE = {"heun": 0.6015, "euler": 0.3836}
+# Activity (K = 2e-5, J = 4e-3, mu = 10; scripts/stability_map.py's sweep=zeta rows, 2026-12-14, float64, the
+# 16-cell tissue above). At zeta = 0.08, the top of the paper's range, Heun's limit stays where the passive tissue
+# has it (0.6015; 0.5977 passive at mu = 10), but Euler's falls to 0.3836. RKL2 (5 stages) keeps its passive 4.4 up
+# to |zeta| = 0.02 and falls to 1.823 at zeta = 0.05 (1.16 at 0.08). A likely reason (not checked): the active flow
+# puts eigenvalues off the negative real axis, which is all that Euler's disc and RKL2's long strip cover well.
+ACTIVE_LIMITS = {("heun", 0.08): 0.6015, ("euler", 0.08): 0.3836, ("rkl2", 0.05): 1.823}
 
 
-def active_tissue(dt, integrator):
-    params = {**PAPER_PASSIVE, "mu": 10.0, "zeta": 0.08, "K": 2e-5, "J": 4e-3, "integrator": integrator, "dt": dt}
+def active_tissue(dt, integrator, zeta=0.08):
+    params = {**PAPER_PASSIVE, "mu": 10.0, "zeta": zeta, "K": 2e-5, "J": 4e-3, "integrator": integrator, "dt": dt}
     return warpcell.Simulation.seeded(16, 54, 54, params, seed=1, device="cpu", dtype="float64")
 
 
-@pytest.mark.parametrize("integrator", sorted(DT_C_ACTIVE))
-def test_active_tissue_boundary(integrator):
-    dt_c = DT_C_ACTIVE[integrator]
-    sim = active_tissue(0.9 * dt_c, integrator)
+@pytest.mark.parametrize("integrator,zeta", sorted(ACTIVE_LIMITS))
+def test_active_tissue_boundary(integrator, zeta):
+    dt_c = ACTIVE_LIMITS[integrator, zeta]
+    sim = active_tissue(0.9 * dt_c, integrator, zeta)
     sim.step(n_steps(0.9 * dt_c))
     assert np.all(np.isfinite(sim.cell_fields()))
-    sim = active_tissue(1.1 * dt_c, integrator)
+    sim = active_tissue(1.1 * dt_c, integrator, zeta)
     with pytest.raises(StabilityError):
         sim.step(n_steps(1.1 * dt_c))
 
