@@ -10,11 +10,13 @@ nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv > "$OUT/gpu
 date -u
 (cd .gpu/main && timeout 60 python scripts/run_timing.py paper --device cuda) > "$OUT/run_timing_heun.log" 2>&1
 (cd .gpu/main && timeout 40 python scripts/run_timing.py paper --device cuda --set numerics.integrator=rkl2 --set numerics.stages=5 --set numerics.dt=2) > "$OUT/run_timing_rkl2.log" 2>&1
-(cd .gpu/main && timeout 60 python scripts/run_timing.py paper --device cuda) > "$OUT/run_timing_heun2.log" 2>&1
 tail -n 6 "$OUT"/run_timing_*.log
 date -u
 (cd .gpu/main && timeout 200 python scripts/speed_accuracy.py --device cuda --scene paper --csv "$OUT/speed_accuracy_paper_gpu.csv" --plot "$OUT/speed_accuracy_paper_gpu.png") > "$OUT/speed_accuracy_paper_gpu.log" 2>&1
 grep -v Module "$OUT/speed_accuracy_paper_gpu.log" | tail -n 4
+(cd .gpu/main && timeout 40 python scripts/run_timing.py paper --device cuda --set numerics.integrator=rkl2 --set numerics.stages=5 --set numerics.dt=2) > "$OUT/run_timing_rkl2_2.log" 2>&1
+(cd .gpu/main && timeout 60 python scripts/run_timing.py paper --device cuda) > "$OUT/run_timing_heun2.log" 2>&1
+tail -n 9 "$OUT"/run_timing_*2.log
 date -u
 ab() {  # name, time limit (s), cells, steps, bench.py arguments
   echo "== $1"; OUT="$OUT/$1" ROUNDS=1 CELLS="$3" STEPS="$4" BENCH_ARGS="$5" timeout "$2" bash scripts/gpu_ab.sh .gpu/main
