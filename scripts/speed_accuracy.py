@@ -10,12 +10,12 @@ Scenes (``--scene``):
           density (L = 400 sqrt(N / 896)).  It fills an H100, so there a step costs its work.
 Every method runs T time units from the same relaxed start (relaxation: float64, Heun, dt = 0.05).
 
-Reference: float64, Heun, 5-point stencil, automatic patch, dt = dt_ref (default 0.005); its own error is
+Reference: float64, Heun, 5-point stencil, the scene's patch, dt = dt_ref (default 0.005); its own error is
 estimated by the run at 2 dt_ref (Richardson: |ref(2h) - ref(h)| / 3 for a 2nd-order method) and printed.
 The 9-point stencil changes the discrete equations, so its runs are measured twice: against a 9-point
 reference (same recipe: float64, Heun, dt_ref, 9pt) -- its *time-integration* error -- and against the
 5-point reference -- its total difference from the default discretisation.  Patch sizes other than the
-automatic one (41 here) are measured against the automatic-patch reference (the patch truncation is part
+scene's (41 small, 45 paper) are measured against the scene's-patch reference (the patch truncation is part
 of their error).
 
 Errors at t = T over every cell and the full lattice (each phi_i zero outside its patch, compared in a window
@@ -23,7 +23,7 @@ that holds both runs' patches): max |phi - phi_ref| and the relative L2 norm ||p
 also max |theta - theta_ref|.  Cost: wall seconds per simulated time
 unit of ``Simulation.step`` (kernels compiled beforehand; health checks every 10 steps included).
 
-    python scripts/speed_accuracy.py                     # CPU, ~3 min on 2 cores
+    python scripts/speed_accuracy.py                     # CPU, ~40 s on 2 cores
     python scripts/speed_accuracy.py --device cuda --csv docs/figures/speed_accuracy_gpu.csv \
         --plot docs/figures/speed_accuracy_gpu.png
     python scripts/speed_accuracy.py --device cuda --scene paper --csv docs/figures/speed_accuracy_paper_gpu.csv \
@@ -46,6 +46,7 @@ wp.config.log_level = 30
 
 import warpcell  # noqa: E402
 from warpcell.parameters import from_mapping  # noqa: E402
+from warpcell.scene import load_preset  # noqa: E402
 
 SMALL = {"R": 8.0, "lambda": 4.0, "gamma": 0.05, "mu": 3.0, "kappa": 0.2, "xi": 1.0,
          "zeta": 0.05, "K": 0.02, "J": 0.05}
@@ -56,8 +57,6 @@ def scene(name: str, cells: int | None = None) -> dict:
     """The scene's model parameters, lattice, seeding, relaxation and patch (the patch sweep's centre)."""
     if name == "small":
         return dict(params=SMALL, cells=16, L=54, seed=2, random_angles=True, t_relax=20.0, patch=0, patches=[37, 51])
-    from warpcell.scene import load_preset
-
     preset = load_preset("paper")
     n = cells or preset["cells"]["N"]
     L = round(preset["lattice"]["Lx"] * math.sqrt(n / preset["cells"]["N"]))
