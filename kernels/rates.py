@@ -33,8 +33,11 @@ class Update(Enum):
     is y*)."""
 
     OMEGA = "omega"  # only omega_i (output evaluations: the rates themselves are not needed)
-    RATE = "rate"  # k = rate (RKL2 combines the stages itself)
     STAGE = "stage"  # k1 = rate and y1 = y0 + h rate (RKL2's first stage)
+    # RKL2's later stages from their input Y_{j-1} (the stage input): Y_j = mu Y_{j-1} + nu Y_{j-2} +
+    # (1 - mu - nu) y0 + mu~ dt rate + gamma~ dt k1, with recurrence = (mu, nu, mu~ dt, gamma~ dt)
+    LEGENDRE = "legendre"
+    LEGENDRE_LAST = "legendre_last"  # the step's last: its patches are recentred next, so it sums nothing
     PREDICT = "predict"  # y* = y0 + h rate (Heun's predictor; the corrector needs no k1, see CORRECT)
     EULER = "euler"  # y_next = y0 + h rate
     # y_next = (y0 + y*) / 2 + h rate with h = dt / 2: Heun's corrector y0 + h (k1 + rate), since
@@ -43,7 +46,16 @@ class Update(Enum):
 
     @property
     def stores_rate(self) -> bool:
-        return self in (Update.RATE, Update.STAGE)
+        return self is Update.STAGE
+
+    @property
+    def recurs(self) -> bool:
+        """An RKL2 recurrence stage: it reads y0, Y_{j-2} and k1 besides its stage input."""
+        return self in (Update.LEGENDRE, Update.LEGENDRE_LAST)
+
+    @property
+    def writes_state(self) -> bool:
+        return self is not Update.OMEGA
 
     @property
     def advances(self) -> bool:
@@ -53,7 +65,7 @@ class Update(Enum):
     @property
     def fills(self) -> bool:
         """Writes a new state, so it can scatter that state's tissue sums for the next evaluation."""
-        return self not in (Update.OMEGA, Update.RATE)
+        return self.writes_state and self is not Update.LEGENDRE_LAST
 
     @property
     def ends_step(self) -> bool:
@@ -66,7 +78,7 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
           min_blocks: int = 0, ordered: bool = False):
     """The fused rate-and-update kernel of one term set and update. ``clear``: the kernel keeps the lattice
     sums' buffers (zeroes the third set; an update that writes a state also scatters that state's sums,
-    ``Update.fills``); without it, it touches no lattice sums (output evaluations: OMEGA or RATE).
+    ``Update.fills``); without it, it touches no lattice sums (output evaluations: OMEGA).
     ``records > 0``: deterministic mode (``terms.module_options``), for the scattered sums. ``ordered``: block b
     serves cell order[b] (``warpcell.cell_order``), else cell b."""
     fills = update.fills
@@ -85,12 +97,21 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
     vec2 = wp.types.vector(length=2, dtype=scalar)
 
     @wp.func
+    def legendre(recurrence: vec4, y1: scalar, y2: scalar, y0: scalar, rate: scalar, k1: scalar):
+        """RKL2's stage Y_j from Y_{j-1} (y1), Y_{j-2} (y2), y0, the rate at Y_{j-1} and k1."""
+        mu = recurrence[0]
+        nu = recurrence[1]
+        return mu * y1 + nu * y2 + (scalar(1.0) - mu - nu) * y0 + recurrence[2] * rate + recurrence[3] * k1
+
+    @wp.func
     def advance_node(k: int, x: int, y: int, centre: scalar, lap: scalar, g: vec2, s2: scalar, v: vec2, y0_k: scalar,
-                     ch_bulk: scalar, ch_grad: scalar, area_term: scalar, rep_coef: scalar, ux: scalar, uy: scalar,
-                     h: scalar, trig_x: wp.array(dtype=vec2), trig_y: wp.array(dtype=vec2),
-                     rate_phi: wp.array(dtype=scalar), out_phi: wp.array(dtype=scalar), moved_phi: wp.array(dtype=scalar)):
+                     prev_k: scalar, k1_k: scalar, ch_bulk: scalar, ch_grad: scalar, area_term: scalar, rep_coef: scalar,
+                     ux: scalar, uy: scalar, h: scalar, recurrence: vec4, trig_x: wp.array(dtype=vec2),
+                     trig_y: wp.array(dtype=vec2), rate_phi: wp.array(dtype=scalar), out_phi: wp.array(dtype=scalar),
+                     moved_phi: wp.array(dtype=scalar)):
         """Node k at lattice (x, y) from its loaded inputs (stencil centre, Laplacian, gradient, tissue sum phi^2,
-        velocity, y0): its rate and update, stored; returns its omega and centre-of-mass terms."""
+        velocity, y0, and RKL2's Y_{j-2} and k1): its rate and update, stored; returns its omega and centre-of-mass
+        terms."""
         d = -dF_dphi(centre, lap, s2, ch_bulk, ch_grad, area_term, rep_coef)
         w = scalar(0.0)
         if wp.static(moves):
@@ -102,6 +123,9 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
         new = scalar(0.0)
         if wp.static(update.advances):
             new = centre + h * d  # y0 is the stage input here (Stepper.launch_rate)
+            store(out_phi, k, new)
+        if wp.static(update.recurs):
+            new = legendre(recurrence, centre, prev_k, y0_k, d, k1_k)
             store(out_phi, k, new)
         if wp.static(update == Update.CORRECT):
             new = scalar(0.5) * (y0_k + centre) + h * d
@@ -134,6 +158,11 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
         y0_phi: wp.array(dtype=scalar),  # the state at the start of the step (the corrector's; else the stage input)
         y0_theta: wp.array(dtype=scalar),
         h: scalar,
+        recurrence: vec4,  # RKL2's (mu, nu, mu~ dt, gamma~ dt) (Update.LEGENDRE)
+        prev_phi: wp.array(dtype=scalar),  # and its Y_{j-2}
+        prev_theta: wp.array(dtype=scalar),
+        k1_phi: wp.array(dtype=scalar),  # and its first stage's rate
+        k1_theta: wp.array(dtype=scalar),
         trig_x: wp.array(dtype=vec2),  # (cos, sin)(2 pi x / Lx) and (2 pi y / Ly): the centre-of-mass tables
         trig_y: wp.array(dtype=vec2),
         n_threads: int,
@@ -198,18 +227,27 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
                 v_b = load2(velocity, site_b)
             y0_a = scalar(0.0)
             y0_b = scalar(0.0)
-            if wp.static(update == Update.CORRECT):
+            if wp.static(update == Update.CORRECT or update.recurs):
                 y0_a = load(y0_phi, ka)
                 y0_b = load(y0_phi, kb)
+            prev_a = scalar(0.0)
+            prev_b = scalar(0.0)
+            k1_a = scalar(0.0)
+            k1_b = scalar(0.0)
+            if wp.static(update.recurs):
+                prev_a = load(prev_phi, ka)
+                prev_b = load(prev_phi, kb)
+                k1_a = load(k1_phi, ka)
+                k1_b = load(k1_phi, kb)
             dw, dcom = advance_node(ka, x0 + c, y0 + r, hood_a[0], laplacian(hood_a), gradient(hood_a), s2_a, v_a, y0_a,
-                                    ch_bulk, ch_grad, area_term, rep_coef, ux, uy, h, trig_x, trig_y, rate_phi,
-                                    out_phi, moved_phi)
+                                    prev_a, k1_a, ch_bulk, ch_grad, area_term, rep_coef, ux, uy, h, recurrence, trig_x,
+                                    trig_y, rate_phi, out_phi, moved_phi)
             w += dw
             com += dcom
             if pair:
                 dw, dcom = advance_node(kb, x0 + cb, y0 + rb, hood_b[0], laplacian(hood_b), gradient(hood_b), s2_b,
-                                        v_b, y0_b, ch_bulk, ch_grad, area_term, rep_coef, ux, uy, h, trig_x, trig_y,
-                                        rate_phi, out_phi, moved_phi)
+                                        v_b, y0_b, prev_b, k1_b, ch_bulk, ch_grad, area_term, rep_coef, ux, uy, h,
+                                        recurrence, trig_x, trig_y, rate_phi, out_phi, moved_phi)
                 w += dw
                 com += dcom
             r, c = next_node(rb, cb, dr, dc, P)
@@ -233,6 +271,8 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
             theta_new = theta[i] + h * dt_theta
         if wp.static(update == Update.CORRECT):
             theta_new = scalar(0.5) * (y0_theta[i] + theta[i]) + h * dt_theta
+        if wp.static(update == Update.LEGENDRE):
+            theta_new = legendre(recurrence, theta[i], prev_theta[i], y0_theta[i], dt_theta, k1_theta[i])
         ox = x0
         oy = y0
         dx = int(0)
@@ -283,30 +323,11 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
                 omega[i] = w
             if wp.static(update.stores_rate):
                 rate_theta[i] = dt_theta
-            if wp.static(fills):
+            if wp.static(update == Update.LEGENDRE_LAST):
+                # no area reduction follows to order the other lanes' reads before this write, so only
+                # lane 0 reads the angles: out_theta may be y0_theta itself (the state's)
+                theta_new = legendre(recurrence, theta[i], prev_theta[i], y0_theta[i], dt_theta, k1_theta[i])
+            if wp.static(update.writes_state):
                 out_theta[i] = theta_new
 
     return rate_update
-
-
-@functools.cache
-def build_stage_update(scalar):
-    @wp.kernel(module="unique", module_options=module_options())
-    def stage_update(
-        y1: wp.array(dtype=scalar),
-        y2: wp.array(dtype=scalar),
-        y0: wp.array(dtype=scalar),
-        l1: wp.array(dtype=scalar),
-        l0: wp.array(dtype=scalar),
-        a: scalar,
-        b: scalar,
-        c: scalar,
-        d: scalar,
-        e: scalar,
-        out: wp.array(dtype=scalar),
-    ):
-        """out = a y1 + b y2 + c y0 + d l1 + e l0 (a stage of the Runge-Kutta-Legendre recurrence)."""
-        j = wp.tid()
-        out[j] = a * y1[j] + b * y2[j] + c * y0[j] + d * l1[j] + e * l0[j]
-
-    return stage_update

@@ -23,7 +23,6 @@ def _builds(scalar, deterministic):
         yield from ks.all()
     yield from _Kernels(scalar, Terms(), True, deterministic, P, BLOCK).all()  # the 9-point stencil
     yield from patches.build(scalar)
-    yield rates.build_stage_update(scalar)
     yield checks.build(scalar)
 
 
@@ -49,7 +48,7 @@ def test_float32_lattice_sums_use_one_vector_reduction_per_node(tmp_path):
     assert "red.global.add.v2.f32" in _ptx(fast.force_and_torque, tmp_path / "b")
     for u in fills:
         assert "red.global.add.v4.f32" in _ptx(fast.rate_update[u], tmp_path / "r" / u.value), u
-    assert "red.global.add" not in _ptx(fast.rate_update[rates.Update.RATE], tmp_path / "r" / "rate")
+    assert "red.global.add" not in _ptx(fast.rate_update[rates.Update.LEGENDRE_LAST], tmp_path / "r" / "last")
     for other in (_Kernels(wp.float64, Terms(), False, False, P, BLOCK), _Kernels(wp.float32, Terms(), False, True, P, BLOCK)):
         where = tmp_path / "c" / str(id(other))
         for kernel in [other.tissue_sums] + [other.rate_update[u] for u in fills]:
@@ -71,7 +70,7 @@ def test_launch_bounds_reach_the_stepping_kernels(tmp_path):
 def test_the_kernels_compiled_up_front_are_the_ones_a_run_launches(integrator, monkeypatch):
     """``Stepper.kernels_launched`` lists what ``compile_kernels`` compiles before a CUDA graph is captured
     (where nothing may compile) and before the run: every kernel the relaxation, the steps and an output
-    evaluation launch (recorded here on the CPU device), and with Heun no Euler or RATE rate kernel."""
+    evaluation launch (recorded here on the CPU device), and with Heun no Euler or RKL2 rate kernel."""
     import warpcell
 
     params = {"R": 5.0, "lambda": 2.0, "gamma": 0.05, "mu": 3.0, "kappa": 0.3, "xi": 1.0, "zeta": 0.08,

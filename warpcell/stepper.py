@@ -42,7 +42,7 @@ REORDER_STEPS = 1000
 # the rate kernels each integrator launches (only these are built and compiled: a rate kernel takes seconds to
 # compile on a machine's first run)
 UPDATES = {"heun": (rates.Update.PREDICT, rates.Update.CORRECT), "euler": (rates.Update.EULER,),
-           "rkl2": (rates.Update.STAGE, rates.Update.RATE)}
+           "rkl2": (rates.Update.STAGE, rates.Update.LEGENDRE, rates.Update.LEGENDRE_LAST)}
 
 
 def one_wave(cells: int, sm_count: int) -> bool:
@@ -218,7 +218,6 @@ class Stepper:
         self.diagnostic_kernels = _Kernels(scalar, model.terms(diagnostics=True), nine, det, P, self.block,
                                            clear=False, lanes=lanes, ordered=self.ordered)
         self._lanes = {**self.kernels.lanes, **self.diagnostic_kernels.lanes}
-        self.stage_update = rates.build_stage_update(scalar)
         self.centre_sums, self.recentre, self.shift_patches = patches.build(scalar)
         self.trig = [patches.trig_table(Lx, scalar, device), patches.trig_table(Ly, scalar, device)]
         self.cell_health = checks.build(scalar)
@@ -226,10 +225,9 @@ class Stepper:
         # per-cell coefficients and zeta per replica: arrays, so that replicas of a batch may differ in them
         self.coefficients = wp.array(np.tile(cell_coefficients(model), (N, 1)), dtype=scalar, device=device)
         self.replica_zeta = wp.array(np.full(replicas, model.zeta), dtype=scalar, device=device)
-        if numerics.integrator == "rkl2" and not hasattr(self.ws, "phi_third"):  # its rates and a third stage buffer
-            self.ws.k1_phi, self.ws.k2_phi, self.ws.phi_third = (wp.zeros_like(self.ws.phi_star) for _ in range(3))
-            self.ws.k1_theta, self.ws.k2_theta, self.ws.theta_next, self.ws.theta_third = (
-                wp.zeros_like(self.ws.theta_star) for _ in range(4))
+        if numerics.integrator == "rkl2" and not hasattr(self.ws, "phi_third"):  # k1 and a third stage buffer
+            self.ws.k1_phi, self.ws.phi_third = (wp.zeros_like(self.ws.phi_star) for _ in range(2))
+            self.ws.k1_theta, self.ws.theta_next, self.ws.theta_third = (wp.zeros_like(self.ws.theta_star) for _ in range(3))
         self._views = {}  # id -> (array, its flat view), see flat()
         self._graphs = {}  # (steps, parity at start) -> (CUDA graph, parity after), for self._graph_state
         self._graph_state = None
@@ -242,7 +240,7 @@ class Stepper:
         """Every kernel ``step`` launches, and with ``output`` those of ``diagnose`` too."""
         kernels = [*self.kernels.stepping(), self.diagnostic_kernels.clear_tissue, self.cell_health]
         if self.numerics.integrator == "rkl2":
-            kernels += [self.stage_update, self.centre_sums, self.recentre, self.shift_patches]
+            kernels += [self.centre_sums, self.recentre, self.shift_patches]
         if output:
             kernels += [*self.diagnostic_kernels.all(), self.centre_sums]
         return list(dict.fromkeys(kernels))
@@ -305,10 +303,12 @@ class Stepper:
                   device=self.device, block_dim=block)
 
     # -- one evaluation of the rates -------------------------------------------------------------
-    def evaluate(self, phi, theta, origin, update, y0=None, h=0.0, rate=None, out=None, kernels=None, summed=True):
+    def evaluate(self, phi, theta, origin, update, y0=None, h=0.0, rate=None, out=None, kernels=None, summed=True,
+                 recurrence=None):
         """One evaluation of the rates of the state (phi, theta), every quantity from this same state, ending
         in the fused rate-and-update kernel: ``update`` (a ``rates.Update``) says what it writes, from y0 =
-        (phi, theta) at the start of the step, into ``rate`` and ``out``; at the end
+        (phi, theta) at the start of the step (and for RKL2's recurrence, ``recurrence`` = ((mu, nu, mu~ dt,
+        gamma~ dt), Y_{j-2}, k1)), into ``rate`` and ``out``; at the end
         of a step (Euler, Heun's corrector) the new phi goes, moved onto its recentred patch, into y0's phi.
         ``summed``: the current set of lattice sums and the areas are this state's, filled by the previous
         rate kernel or ``prime``; else that set is zero and a standalone tissue_sums fills it first."""
@@ -323,24 +323,27 @@ class Stepper:
                                                       self.coefficients, s(2 * m.kappa / m.lambda_), s(1 / m.lambda_),
                                                       s(1 / m.xi)],
                                  [ws.force, ws.torque, *sums.flat("velocity")])
-        self.launch_rate(k, phi, theta, origin, update, y0, h, rate, out)
+        self.launch_rate(k, phi, theta, origin, update, y0, h, rate, out, recurrence)
 
-    def launch_rate(self, k, phi, theta, origin, update, y0=None, h=0.0, rate=None, out=None):
+    def launch_rate(self, k, phi, theta, origin, update, y0=None, h=0.0, rate=None, out=None, recurrence=None):
         """The last kernel of an evaluation (``kernels/rates.py``), reading this evaluation's lattice sums;
         one that keeps the buffers (``k.clears``) fills the next set (for an update that writes a state)
         and zeroes the one after, then advances the parity."""
         ws, m, s = self.ws, self.model, self.scalar
         sums, new, old = ws.tissue, ws.following(1), ws.following(2)
-        assert update is rates.Update.CORRECT or y0 is None, "only the corrector's y0 differs from its stage input"
+        assert update is rates.Update.CORRECT or update.recurs or y0 is None, "y0 is the stage input here"
         assert (rate is not None) == update.stores_rate, "an update that stores its rate needs somewhere to put it"
+        assert (recurrence is not None) == update.recurs, "RKL2's recurrence stages, and only they, need its terms"
         y0_phi, y0_theta = y0 or (phi, theta)
+        coef, (prev_phi, prev_theta), (k1_phi, k1_theta) = recurrence or ((0.0,) * 4, (phi, theta), (phi, theta))
         rate_phi, rate_theta = rate or (None, None)
         out_phi, out_theta = out or (ws.phi_next, ws.theta_star)
         self.launch_per_cell(
             k.rate_update[update],
             [self.order, phi, theta, origin, self.Lx, self.Ly, ws.area, ws.force, ws.torque,
              *sums.flat("sums", "velocity"), self.coefficients, s(4 * m.mu / m.A0), s(1 / m.A0),
-             s(2 * m.kappa / m.lambda_), s(1 / m.xi), y0_phi, y0_theta, s(h), *self.trig,
+             s(2 * m.kappa / m.lambda_), s(1 / m.xi), y0_phi, y0_theta, s(h),
+             wp.types.vector(length=4, dtype=self.scalar)(*coef), prev_phi, prev_theta, k1_phi, k1_theta, *self.trig,
              self.N * self.lanes(k.rate_update[update])],
             [ws.omega, rate_phi, rate_theta, out_phi, out_theta, y0_phi, ws.centre, *new.flat("sums", "sum_phi"),
              *old.arrays()],
@@ -370,31 +373,25 @@ class Stepper:
         # Euler and Heun recentred the patches, moved phi there and summed it in their last kernel
 
     def _rkl2_stages(self, phi, theta, origin):
-        """The s stages of RKL2; theta is updated in place, the new phi is returned
-        (in one of three stage buffers, rotated so that no stage overwrites what it reads). The first
-        evaluation's kernel (STAGE) sums Y_1 for the second; the later stage states come from
-        ``stage_update``, so their evaluations sum them standalone (a RATE kernel fills no set: the next one
-        stays zero, as it is after the last)."""
-        ws, dev, dt, s = self.ws, self.device, self.numerics.dt, self.scalar
+        """The s stages of RKL2; theta is updated in place, the new phi is returned (in one of three stage
+        buffers, rotated so that no stage overwrites what it reads). Each stage is one evaluation whose rate
+        kernel also forms the stage (``Update.LEGENDRE``) and sums it for the next; the last sums nothing,
+        since its patches are recentred after it (the current set then stays zero, see ``_launch_step``)."""
+        ws, dt = self.ws, self.numerics.dt
         mu_t1, stages = rkl2_coefficients(self.numerics.stages)
         bufs_phi = [ws.phi_star, ws.phi_next, ws.phi_third]
         bufs_theta = [ws.theta_star, ws.theta_next, ws.theta_third]
-        n = phi.size
         # k1 = rates(y_n) and Y_1 = y_n + mu~_1 dt k1
         self.evaluate(phi, theta, origin, rates.Update.STAGE, h=mu_t1 * dt, rate=(ws.k1_phi, ws.k1_theta),
                       out=(bufs_phi[0], bufs_theta[0]))
-        prev_phi, prev_theta = phi, theta  # Y_{j-2}
+        prev = (phi, theta)  # Y_{j-2}
         for j, (mu, nu, mu_t, gamma_t) in enumerate(stages, start=2):
-            cur_phi, cur_theta = bufs_phi[(j - 2) % 3], bufs_theta[(j - 2) % 3]  # Y_{j-1}
-            self.evaluate(cur_phi, cur_theta, origin, rates.Update.RATE, rate=(ws.k2_phi, ws.k2_theta), summed=j == 2)
-            out_phi = bufs_phi[(j - 1) % 3]
-            out_theta = theta if j == len(stages) + 1 else bufs_theta[(j - 1) % 3]
-            coef = [s(mu), s(nu), s(1 - mu - nu), s(mu_t * dt), s(gamma_t * dt)]
-            wp.launch(self.stage_update, n, [self.flat(cur_phi), self.flat(prev_phi), self.flat(phi), self.flat(ws.k2_phi),
-                                             self.flat(ws.k1_phi)] + coef, [self.flat(out_phi)], device=dev)
-            wp.launch(self.stage_update, self.N, [cur_theta, prev_theta, theta, ws.k2_theta, ws.k1_theta] + coef,
-                      [out_theta], device=dev)
-            prev_phi, prev_theta = cur_phi, cur_theta
+            cur = (bufs_phi[(j - 2) % 3], bufs_theta[(j - 2) % 3])  # Y_{j-1}
+            last = j == len(stages) + 1
+            out = (bufs_phi[(j - 1) % 3], theta if last else bufs_theta[(j - 1) % 3])
+            self.evaluate(*cur, origin, rates.Update.LEGENDRE_LAST if last else rates.Update.LEGENDRE, y0=(phi, theta),
+                          out=out, recurrence=((mu, nu, mu_t * dt, gamma_t * dt), prev, (ws.k1_phi, ws.k1_theta)))
+            prev = cur
         return bufs_phi[len(stages) % 3]
 
     def step(self, state: State, n: int = 1):
