@@ -6,10 +6,12 @@
 cd "$(dirname "$0")/../../.."
 export PYTHONPATH=/tmp/site:$PWD/.gpu/main
 mkdir -p "$OUT"
+for t in main fused; do [ -d .gpu/$t/warpcell/kernels ] || cp -r .gpu/$t/kernels .gpu/$t/warpcell/kernels; done  # installed layout
 nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv > "$OUT/gpu.txt"
 date -u
 (cd .gpu/main && timeout 60 python scripts/run_timing.py paper --device cuda) > "$OUT/run_timing_heun.log" 2>&1
 (cd .gpu/main && timeout 40 python scripts/run_timing.py paper --device cuda --set numerics.integrator=rkl2 --set numerics.stages=5 --set numerics.dt=2) > "$OUT/run_timing_rkl2.log" 2>&1
+(cd .gpu/fused && PYTHONPATH=/tmp/site:$PWD timeout 40 python scripts/run_timing.py paper --device cuda --set numerics.integrator=rkl2 --set numerics.stages=5 --set numerics.dt=2) > "$OUT/run_timing_rkl2_fused.log" 2>&1
 tail -n 6 "$OUT"/run_timing_*.log
 date -u
 (cd .gpu/main && timeout 200 python scripts/speed_accuracy.py --device cuda --scene paper --csv "$OUT/speed_accuracy_paper_gpu.csv" --plot "$OUT/speed_accuracy_paper_gpu.png") > "$OUT/speed_accuracy_paper_gpu.log" 2>&1
