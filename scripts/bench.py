@@ -127,7 +127,7 @@ def bench(n_cells: int, device: str, steps: int, precision: str, integrator: str
     if profile and sim.device.is_cuda:
         kernel_profile(sim)
     P = sim.state.patch
-    evals = 2 if integrator == "heun" else 1
+    evals = {"heun": 2, "euler": 1}.get(integrator, sim.numerics.stages)  # rkl2: its stages
     sps = steps / elapsed
     nbytes = min_bytes_per_step(n_cells, P, L, 4 if precision == "float32" else 8, evals)
     return dict(cells=n_cells, L=L, P=P, init=init, device=str(sim.device), precision=precision, integrator=integrator,
