@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Session 13, call A: the paper run through the CLI's path (scripts/run_timing.py) with Heun at dt = 0.2 (the default)
 # and with RKL2 (5 stages) at dt = 2, speed vs accuracy on the paper scene, then session 12's order questions at 114 688 and 14 336 cells.
-# After the three staging calls, carrying .gpu/main (git archive HEAD warpcell kernels tests scripts pyproject.toml):
+# After the three staging calls, carrying .gpu/main (RKL2 before its fused stages: git archive 631dbe6^ warpcell kernels
+# tests scripts pyproject.toml | tar -x -C .gpu/main, then scripts/bench.py from 9d0285b or later) and .gpu/fused
+# (git archive 9d0285b or later, the same paths):
 #   export PYTHONPATH=/tmp/site:$PWD && bash docs/results/h100-2026-12-14-session13/call-a.sh
 cd "$(dirname "$0")/../../.."
 export PYTHONPATH=/tmp/site:$PWD/.gpu/main
