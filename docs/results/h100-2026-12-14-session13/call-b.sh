@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
-# Session 13, call B (right after call A, on the same warm machine): session 12's second call (128 lanes in order,
+# Session 13, call B (right after call A, on the same warm machine, with its .gpu/fused tree): session 12's second call (128 lanes in order,
 # the indirection at 896 cells, predict=160 twice, the 100-replica batch), then the 10^6-cell row in both orders.
 #   export PYTHONPATH=/tmp/site:$PWD && bash docs/results/h100-2026-12-14-session13/call-b.sh
 cd "$(dirname "$0")/../../.."
 date -u
 ab() {  # name, time limit (s), cells, steps, bench.py arguments
-  echo "== $1"; OUT="$OUT/$1" ROUNDS=1 CELLS="$3" STEPS="$4" BENCH_ARGS="$5" timeout "$2" bash scripts/gpu_ab.sh .gpu/main
+  echo "== $1"; OUT="$OUT/$1" ROUNDS=1 CELLS="$3" STEPS="$4" BENCH_ARGS="$5" timeout "$2" bash scripts/gpu_ab.sh .gpu/fused
 }
 ab lanes128-14336 60 14336 2000 "--order curve bands --block 128"
 ab indirect-896 60 896 2000 "--order seeded indirect"
