@@ -331,7 +331,8 @@ class Stepper:
         and zeroes the one after, then advances the parity."""
         ws, m, s = self.ws, self.model, self.scalar
         sums, new, old = ws.tissue, ws.following(1), ws.following(2)
-        assert update is rates.Update.CORRECT or update.recurs or y0 is None, "y0 is the stage input here"
+        assert update is rates.Update.CORRECT or update.recurs or y0 is None, \
+            "only the corrector and RKL2's recurrence read a y0 other than their stage input"
         assert (rate is not None) == update.stores_rate, "an update that stores its rate needs somewhere to put it"
         assert (recurrence is not None) == update.recurs, "RKL2's recurrence stages, and only they, need its terms"
         y0_phi, y0_theta = y0 or (phi, theta)
