@@ -100,3 +100,57 @@ def test_an_output_evaluation_is_queued_once_per_step(tmp_path, device):
     sim.step(10)
     assert sim.request_output() is not pending  # a step empties the cache
     assert not np.array_equal(sim.tissue_fields()["phi_sum"], fields["phi_sum"])
+
+
+def test_a_copy_is_waited_for_only_outside_a_graph_capture(monkeypatch):
+    """Warp refuses to synchronise an event while a CUDA graph is being captured, so the writer's thread must not
+    wait for a frame's event while the simulation's thread captures (an RKL2 paper run on an H200 stopped with
+    that RuntimeError, 2026-12-14). A CUDA copy's wait takes ``CAPTURE_LOCK``, which the capture holds: here a fake
+    CUDA device's copy, resolved on another thread while the lock is held, waits until it is released."""
+    from warpcell import transfer
+
+    synced = []
+    fake_wp = type("FakeWarp", (), {
+        "empty": staticmethod(lambda shape, dtype, device, pinned: wp.empty(shape, dtype=dtype, device="cpu")),
+        "copy": staticmethod(wp.copy),
+        "get_stream": staticmethod(lambda device: type("Stream", (), {"record_event": lambda self: "event"})()),
+        "synchronize_event": staticmethod(lambda event: synced.append(transfer.CAPTURE_LOCK.locked())),
+    })
+    monkeypatch.setattr(transfer, "wp", fake_wp)
+    copies = HostCopies(type("FakeCuda", (), {"is_cuda": True})())
+    d = copies.copy({"a": wp.array(np.arange(4.0), dtype=wp.float64, device="cpu")})
+    results = []
+    with transfer.CAPTURE_LOCK:  # a capture in progress
+        waiter = threading.Thread(target=lambda: results.append(d.result()))
+        waiter.start()
+        time.sleep(0.2)
+        assert waiter.is_alive() and not synced  # still waiting for the capture to end
+    waiter.join(5)
+    assert synced == [True] and np.array_equal(results[0]["a"], np.arange(4.0))
+
+
+def test_a_graph_is_captured_under_the_capture_lock(monkeypatch):
+    """The other half: ``Stepper._graph`` captures holding ``CAPTURE_LOCK`` (a fake capture on the CPU device
+    records whether the lock is held; the steps it wraps just run)."""
+    import warpcell
+    from warpcell import stepper, transfer
+
+    held = []
+
+    class FakeCapture:
+        graph = "graph"
+
+        def __init__(self, **kw):
+            pass
+
+        def __enter__(self):
+            held.append(transfer.CAPTURE_LOCK.locked())
+            return self
+
+        def __exit__(self, *exc):
+            return False
+
+    sim = warpcell.Simulation.seeded(3, 32, 32, {"R": 5.0, "lambda": 2.0, "dt": 0.05, "integrator": "rkl2"}, device="cpu")
+    monkeypatch.setattr(stepper.wp, "ScopedCapture", FakeCapture)
+    graph, _ = sim.stepper._graph(sim.state, 2)
+    assert graph == "graph" and held == [True] and not transfer.CAPTURE_LOCK.locked()

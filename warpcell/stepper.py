@@ -23,7 +23,7 @@ from warpcell import cell_order
 from warpcell.kernels import checks, forces, patches, rates, tissue
 from warpcell.parameters import ModelParameters, Numerics
 from warpcell.state import State
-from warpcell.transfer import Deferred, HostCopies
+from warpcell.transfer import CAPTURE_LOCK, Deferred, HostCopies
 
 
 CUDA_CELL_BLOCK = None  # threads per cell for the kernels that integrate over a patch; None: cuda_cell_block
@@ -431,7 +431,7 @@ class Stepper:
         if key not in self._graphs:
             compile_kernels(self.device, self.kernels_launched(output=False))  # none may compile while capturing
             start = self.ws.parity
-            with wp.ScopedCapture(device=self.device, force_module_load=True) as capture:
+            with CAPTURE_LOCK, wp.ScopedCapture(device=self.device, force_module_load=True) as capture:
                 for _ in range(steps):
                     self._launch_step(state)
             self._graphs[key] = (capture.graph, self.ws.parity)

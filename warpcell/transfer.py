@@ -14,6 +14,11 @@ from typing import Any, Callable
 
 import warp as wp
 
+# Held while the simulation's thread captures a CUDA graph, and by whoever waits for a copy's event: Warp refuses to
+# synchronise an event while a capture is active on the device, and the writer's thread would otherwise race the
+# simulation's (a run that captures a new graph while a frame is on its way stopped with a RuntimeError).
+CAPTURE_LOCK = threading.Lock()
+
 
 class Deferred:
     """A host value that may still be on its way from the device. ``result()`` waits for it and computes
@@ -62,7 +67,8 @@ class HostCopies:
         event = wp.get_stream(self.device).record_event()
 
         def finish():
-            wp.synchronize_event(event)
+            with CAPTURE_LOCK:
+                wp.synchronize_event(event)
             values = {k: b.numpy().copy() for k, b in pinned.items()}
             self._give(pinned.values())
             return values
