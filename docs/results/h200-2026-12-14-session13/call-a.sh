@@ -4,7 +4,7 @@
 # session 12's order questions at 114 688 and 14 336 cells. After the three staging calls, carrying two trees:
 #   .gpu/main  (RKL2 before its fused stages): git archive 631dbe6^ warpcell kernels tests scripts pyproject.toml | tar -x -C .gpu/main
 #   .gpu/fused (main since 631dbe6):           git archive HEAD      warpcell kernels tests scripts pyproject.toml | tar -x -C .gpu/fused
-#   bash docs/results/h100-2026-12-14-session13/call-a.sh        (logs under $OUT)
+#   bash docs/results/h200-2026-12-14-session13/call-a.sh        (logs under $OUT)
 cd "$(dirname "$0")/../../.."
 mkdir -p "$OUT"
 for t in main fused; do [ -d .gpu/$t/warpcell/kernels ] || cp -r .gpu/$t/kernels .gpu/$t/warpcell/kernels; done  # installed layout

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Session 13, call B (right after call A, on the same warm machine, with its .gpu/fused tree): session 12's second call (128 lanes in order,
 # the indirection at 896 cells, predict=160 twice, the 100-replica batch), then the 10^6-cell row in both orders.
-#   export PYTHONPATH=/tmp/site:$PWD && bash docs/results/h100-2026-12-14-session13/call-b.sh
+#   export PYTHONPATH=/tmp/site:$PWD && bash docs/results/h200-2026-12-14-session13/call-b.sh
 cd "$(dirname "$0")/../../.."
 date -u
 ab() {  # name, time limit (s), cells, steps, bench.py arguments
