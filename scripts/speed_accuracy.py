@@ -102,9 +102,10 @@ def run(sc, start, T, dt, integrator="heun", stencil="5pt", dtype="float64", pat
         return warpcell.Simulation.from_patches(phi0, origin0, theta0, model, numerics, sc["L"], sc["L"], device=device)
 
     best, out = math.inf, None
-    # compile (module load) outside the timing: one throw-away step of the same configuration
+    # compile (module load) outside the timing, and on a GPU record the CUDA graphs too: a throw-away run of the
+    # same configuration (one step on the CPU); a short run on a GPU otherwise times mostly its graph captures
     warm = fresh()
-    warm.step(1)
+    warm.step(steps if warm.device.is_cuda else 1)
     wp.synchronize_device(warm.device)
     for _ in range(repeats):
         sim = fresh()
