@@ -87,6 +87,17 @@ def resized(phi, origin, P: int, L: int):
     return phi, origin
 
 
+def restart(sim, phi, origin, theta):
+    """Put ``sim`` back at the start (patches, origins, angles; step and time 0) in its own arrays, which its
+    CUDA graphs read, and let its stepper sum the lattice afresh."""
+    state = sim.state
+    state.phi.assign(phi.astype(state.phi.numpy().dtype))
+    state.origin.assign(np.ascontiguousarray(origin, dtype=np.int32))
+    state.theta.assign(theta.astype(state.theta.numpy().dtype))
+    state.step, state.time = 0, 0.0
+    sim.stepper.invalidate()
+
+
 def run(sc, start, T, dt, integrator="heun", stencil="5pt", dtype="float64", patch=None, device="cpu", repeats=1):
     """((patches, origins), theta, seconds per simulated time unit); the fastest of ``repeats`` timed runs."""
     phi0, origin0, theta0 = start
@@ -97,18 +108,13 @@ def run(sc, start, T, dt, integrator="heun", stencil="5pt", dtype="float64", pat
     integrator, _, stages = integrator.partition("-")  # "rkl2-5": RKL2 with 5 stages
     model, numerics = from_mapping({**sc["params"], "dt": dt, "integrator": integrator, "stencil": stencil,
                                     "patch": P, "stages": int(stages or 5), "precision": dtype})
-
-    def fresh():
-        return warpcell.Simulation.from_patches(phi0, origin0, theta0, model, numerics, sc["L"], sc["L"], device=device)
-
+    sim = warpcell.Simulation.from_patches(phi0, origin0, theta0, model, numerics, sc["L"], sc["L"], device=device)
+    # compile (module load) outside the timing, and on a GPU record the CUDA graphs too (a short run on a GPU
+    # otherwise times mostly its graph captures): a throw-away run (one step on the CPU), then the same start again
+    sim.step(steps if sim.device.is_cuda else 1)
     best, out = math.inf, None
-    # compile (module load) outside the timing, and on a GPU record the CUDA graphs too: a throw-away run of the
-    # same configuration (one step on the CPU); a short run on a GPU otherwise times mostly its graph captures
-    warm = fresh()
-    warm.step(steps if warm.device.is_cuda else 1)
-    wp.synchronize_device(warm.device)
     for _ in range(repeats):
-        sim = fresh()
+        restart(sim, phi0, origin0, theta0)
         wp.synchronize_device(sim.device)
         t = time.perf_counter()
         sim.step(steps)

@@ -51,3 +51,22 @@ def test_resized_patches_hold_the_same_cells():
             np.testing.assert_array_equal(back.cell_fields(), sim.cell_fields())
         else:  # cropping loses only the tails beyond the smaller patch
             assert np.max(np.abs(back.cell_fields() - sim.cell_fields())) < 0.05
+
+
+def test_a_timed_run_restarted_in_place_equals_a_fresh_run():
+    """``run`` times a simulation put back at the start after a throw-away run (on a GPU it records the CUDA graphs
+    that way): its result must be the fresh run's, bit for bit."""
+    start_sim = relaxed(20, 0.1)
+    c = start_sim.checkpoint_arrays()
+    start = (c["phi"].astype(np.float64), c["origin"], c["theta"].astype(np.float64))
+    sc = {"params": {k: PARAMS[k] for k in sa.MODEL_KEYS}, "L": L}
+    for integrator in ("heun", "rkl2-5"):
+        (phi, origin), theta, _ = sa.run(sc, start, 2.0, 0.1, integrator, patch=25, repeats=2)
+        model, numerics = from_mapping({**sc["params"], "dt": 0.1, "patch": 25, "precision": "float64",
+                                        "integrator": integrator.split("-")[0], "stages": 5})
+        fresh = warpcell.Simulation.from_patches(*start, model, numerics, L, L, device="cpu")
+        fresh.step(20)
+        f = fresh.checkpoint_arrays()
+        np.testing.assert_array_equal(phi, f["phi"])
+        np.testing.assert_array_equal(origin, f["origin"])
+        np.testing.assert_array_equal(theta, f["theta"])
