@@ -114,8 +114,10 @@ def test_detector_fires_within_one_check_interval():
     assert ("non-finite" in str(err.value)) or ("outside [-0.5, 1.5]" in str(err.value)) or ("patch edge" in str(err.value))
 
 
-def tissue(dt, dtype):
-    return warpcell.Simulation.seeded(16, 54, 54, {**PAPER_PASSIVE, "dt": dt}, seed=1, device="cpu", dtype=dtype)
+def tissue(dt, dtype, **changes):
+    """The 16-cell tissue of the map (seed 1, 54 x 54) at the paper's passive parameters but ``changes``."""
+    return warpcell.Simulation.seeded(16, 54, 54, {**PAPER_PASSIVE, "dt": dt, **changes}, seed=1, device="cpu",
+                                      dtype=dtype)
 
 
 @pytest.mark.parametrize("dtype", ["float64", "float32"])
@@ -175,8 +177,7 @@ ACTIVE_LIMITS = {("heun", 0.08): 0.6015, ("euler", 0.08): 0.3836, ("rkl2", 0.05)
 
 
 def active_tissue(dt, integrator, zeta=0.08):
-    params = {**PAPER_PASSIVE, "mu": 10.0, "zeta": zeta, "K": 2e-5, "J": 4e-3, "integrator": integrator, "dt": dt}
-    return warpcell.Simulation.seeded(16, 54, 54, params, seed=1, device="cpu", dtype="float64")
+    return tissue(dt, "float64", mu=10.0, zeta=zeta, K=2e-5, J=4e-3, integrator=integrator)
 
 
 @pytest.mark.parametrize("integrator,zeta", sorted(ACTIVE_LIMITS))
@@ -196,5 +197,4 @@ def test_activity_costs_euler_stability_not_heun():
     active_tissue(0.45, "heun").step(n_steps(0.45))
     with pytest.raises(StabilityError):
         active_tissue(0.45, "euler").step(n_steps(0.45))
-    passive = {**PAPER_PASSIVE, "mu": 10.0, "integrator": "euler", "dt": 0.45}
-    warpcell.Simulation.seeded(16, 54, 54, passive, seed=1, device="cpu", dtype="float64").step(n_steps(0.45))
+    tissue(0.45, "float64", mu=10.0, integrator="euler").step(n_steps(0.45))
