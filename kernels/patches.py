@@ -1,10 +1,10 @@
 """Moving patches: circular-mean centre of mass and whole-node shifts after each full step (MODEL.md §3).
 
-Euler and Heun sum the centre of mass and shift the patch inside their last rate kernel
-(``kernels/rates.py``); RKL2 and the output path use ``centre_sums``, ``recentre`` and ``shift_patches``
-here. Both share the functions of ``build_centre``, so both move patches by the same arithmetic. These
-kernels take P and the block at run time (one build serves every patch side): they run once per RKL2 step
-or output, not in every evaluation like the kernels built for one P (``stencil.walk``).
+Every integrator sums the centre of mass and shifts the patch inside its last rate kernel
+(``kernels/rates.py``), with the functions of ``build_centre``; the output path's centre (``centre_sums``)
+uses the same ones, so both find a cell's centre by the same arithmetic. ``centre_sums`` takes P and the
+block at run time (one build serves every patch side): it runs once per output, not in every evaluation
+like the kernels built for one P (``stencil.walk``).
 """
 
 import functools
@@ -76,7 +76,8 @@ def build_centre(scalar):
 
 @functools.cache
 def build(scalar):
-    centre_terms, recentre_cell, shifted = build_centre(scalar)
+    """centre_sums: the output path's centre-of-mass sums of every cell."""
+    centre_terms, _, _ = build_centre(scalar)
     vec4 = wp.types.vector(length=4, dtype=scalar)
     vec2 = wp.types.vector(length=2, dtype=scalar)
 
@@ -106,43 +107,4 @@ def build(scalar):
             for k in range(4):
                 sums[i, k] = t[k]
 
-    @wp.kernel(module="unique", module_options=module_options())
-    def recentre(
-        sums: wp.array2d(dtype=scalar),
-        Lx: int,
-        Ly: int,
-        half: int,
-        origin: wp.array2d(dtype=wp.int32),
-        shift: wp.array2d(dtype=wp.int32),
-        centre: wp.array2d(dtype=scalar),
-    ):
-        i = wp.tid()
-        cx, cy, ox, oy, dx, dy = recentre_cell(sums[i, 0], sums[i, 1], sums[i, 2], sums[i, 3], origin[i, 0], origin[i, 1],
-                                               Lx, Ly, half)
-        centre[i, 0] = cx
-        centre[i, 1] = cy
-        origin[i, 0] = ox
-        origin[i, 1] = oy
-        shift[i, 0] = dx
-        shift[i, 1] = dy
-
-    @wp.kernel(module="unique", module_options=module_options())
-    def shift_patches(
-        src: wp.array(dtype=scalar),
-        shift: wp.array2d(dtype=wp.int32),
-        P: int,
-        block: int,
-        dst: wp.array(dtype=scalar),
-    ):
-        """dst[r, c] = src[r + dy, c + dx]; nodes entering the patch start at 0 (one block per cell)."""
-        i, lane = cell_and_lane(wp.tid(), block)
-        dx = shift[i, 0]
-        dy = shift[i, 1]
-        r, c = patch_node(lane, P)
-        dr, dc = patch_node(block, P)
-        base = i * P * P
-        for j in range(lane, P * P, block):
-            dst[base + j] = shifted(src, base, r, c, dx, dy, P)
-            r, c = next_node(r, c, dr, dc, P)
-
-    return centre_sums, recentre, shift_patches
+    return centre_sums

@@ -37,7 +37,7 @@ class Update(Enum):
     # RKL2's later stages from their input Y_{j-1} (the stage input): Y_j = mu Y_{j-1} + nu Y_{j-2} +
     # (1 - mu - nu) y0 + mu~ dt rate + gamma~ dt k1, with recurrence = (mu, nu, mu~ dt, gamma~ dt)
     LEGENDRE = "legendre"
-    LEGENDRE_LAST = "legendre_last"  # the step's last: its patches are recentred next, so it sums nothing
+    LEGENDRE_LAST = "legendre_last"  # the step's last: it also recentres the patches, as EULER and CORRECT do
     PREDICT = "predict"  # y* = y0 + h rate (Heun's predictor; the corrector needs no k1, see CORRECT)
     EULER = "euler"  # y_next = y0 + h rate
     # y_next = (y0 + y*) / 2 + h rate with h = dt / 2: Heun's corrector y0 + h (k1 + rate), since
@@ -65,12 +65,19 @@ class Update(Enum):
     @property
     def fills(self) -> bool:
         """Writes a new state, so it can scatter that state's tissue sums for the next evaluation."""
-        return self.writes_state and self is not Update.LEGENDRE_LAST
+        return self.writes_state
 
     @property
     def ends_step(self) -> bool:
         """The output is the new state of a full step: recentre its patches."""
-        return self in (Update.EULER, Update.CORRECT)
+        return self in (Update.EULER, Update.CORRECT, Update.LEGENDRE_LAST)
+
+    @property
+    def pairs_nodes(self) -> bool:
+        """A lane takes two nodes per iteration. Not RKL2's last stage: its three extra inputs per node and the
+        centre-of-mass sums need 72 registers with two nodes, more than the 64 that eight blocks of 128 lanes per
+        SM allow (tests/test_cuda_build.py); with one, each iteration still has eight loads in flight."""
+        return self is not Update.LEGENDRE_LAST
 
 
 @functools.cache
@@ -206,10 +213,13 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
         c = c0
         # two nodes per iteration, a stride apart, all loads of both before any store: the stores may alias the
         # loads, so the compiler keeps them in order, and one node's loads alone leave the warps waiting on
-        # memory (Nsight Compute, docs/BENCHMARKS.md session 8); a lane's last node may be alone
-        for j in range(lane, nodes, 2 * block):
+        # memory (Nsight Compute, docs/BENCHMARKS.md session 8); a lane's last node may be alone, and with
+        # ``Update.pairs_nodes`` off every node is
+        for j in range(lane, nodes, wp.static(2 * block if update.pairs_nodes else block)):
             ka = base + j
             pair = j + block < nodes
+            if wp.static(not update.pairs_nodes):
+                pair = False
             rb, cb = next_node(r, c, dr, dc, P)
             kb = wp.where(pair, ka + block, ka)  # a lone last node reads its own again, not past the patch
             rb = wp.where(pair, rb, r)
@@ -271,7 +281,7 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
             theta_new = theta[i] + h * dt_theta
         if wp.static(update == Update.CORRECT):
             theta_new = scalar(0.5) * (y0_theta[i] + theta[i]) + h * dt_theta
-        if wp.static(update == Update.LEGENDRE):
+        if wp.static(update.recurs):
             theta_new = legendre(recurrence, theta[i], prev_theta[i], y0_theta[i], dt_theta, k1_theta[i])
         ox = x0
         oy = y0
@@ -280,7 +290,7 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
         in_place = False  # the new phi already lies where the step leaves it: Heun's corrector, patch not moved
         if wp.static(update.ends_step):
             # the reduction is a block barrier: every lane's new phi is written and every read of the
-            # origin and (Euler) of moved_phi, the stage input, is done, so the block may move its patch
+            # origin and of moved_phi (Euler's stage input, RKL2's y0) is done, so the block may move its patch
             s = wp.tile_sum(wp.tile(com, preserve_type=True))[0]
             cx, cy, ox, oy, dx, dy = recentre_cell(s[0], s[1], s[2], s[3], x0, y0, Lx, Ly, P // 2)
             if lane == 0:
@@ -323,10 +333,6 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
                 omega[i] = w
             if wp.static(update.stores_rate):
                 rate_theta[i] = dt_theta
-            if wp.static(update == Update.LEGENDRE_LAST):
-                # no area reduction follows to order the other lanes' reads before this write, so only
-                # lane 0 reads the angles: out_theta may be y0_theta itself (the state's)
-                theta_new = legendre(recurrence, theta[i], prev_theta[i], y0_theta[i], dt_theta, k1_theta[i])
             if wp.static(update.writes_state):
                 out_theta[i] = theta_new
 

@@ -1,4 +1,4 @@
-"""Registers and spills per thread of the stepping kernels on a Hopper GPU (sm_90), without a GPU:
+"""Registers and spills per thread of every stepping kernel on a Hopper GPU (sm_90), without a GPU:
 Warp's NVRTC writes their PTX and the CUDA toolkit's ``ptxas`` assembles it.
 
     python scripts/kernel_registers.py                   # paper preset: float32, P = 45, 128 and 256 lanes
@@ -86,19 +86,18 @@ def main(argv=None):
     if args.memory_order and shutil.which("nvdisasm") is None:
         sys.exit("no nvdisasm on PATH: install the CUDA toolkit or the nvidia-cuda-nvdisasm wheel (its bin/ on PATH)")
     scalar = wp.float64 if args.float64 else wp.float32
-    print(f"{'lanes':>5} {'min blocks':>10}  {'kernel':<10} {'registers':>9}  spill bytes")
+    print(f"{'lanes':>5} {'min blocks':>10}  {'kernel':<13} {'registers':>9}  spill bytes")
     with tempfile.TemporaryDirectory() as tmp:
         for block, min_blocks in itertools.product(args.block, args.min_blocks):
             ks = _Kernels(scalar, Terms(), False, False, args.patch, block, min_blocks=min_blocks, ordered=args.ordered)
-            named = [("forces", ks.force_and_torque), ("predictor", ks.rate_update[rates.Update.PREDICT]),
-                     ("corrector", ks.rate_update[rates.Update.CORRECT])]
+            named = [("forces", ks.force_and_torque), *((u.value, k) for u, k in ks.rate_update.items())]
             for name, kernel in named:
                 where = Path(tmp) / f"{block}-{min_blocks}-{name}"
                 cubin = where / "kernel.cubin" if args.memory_order else None
                 regs, spills = usage(kernel, ptxas, where, cubin)
-                print(f"{block:>5} {min_blocks:>10}  {name:<10} {regs:>9}  {spills}")
+                print(f"{block:>5} {min_blocks:>10}  {name:<13} {regs:>9}  {spills}")
                 for loop in memory_order(cubin) if cubin else []:
-                    print(f"{'':>30}loop of {loop}")
+                    print(f"{'':>33}loop of {loop}")
 
 
 if __name__ == "__main__":

@@ -22,7 +22,7 @@ def _builds(scalar, deterministic):
         ks = _Kernels(scalar, terms, False, deterministic, P, BLOCK, clear=not terms.diagnostics)
         yield from ks.all()
     yield from _Kernels(scalar, Terms(), True, deterministic, P, BLOCK).all()  # the 9-point stencil
-    yield from patches.build(scalar)
+    yield patches.build(scalar)
     yield checks.build(scalar)
 
 

@@ -62,9 +62,10 @@ def test_zero_coefficients_compile_out_and_agree(active_start, device):
         assert _rel(sim.theta + 1, ref.theta + 1) < 1e-10, off
 
 
-def test_block_sizes_agree(active_start, device, monkeypatch):
+@pytest.mark.parametrize("integrator", ["heun", "rkl2"])
+def test_block_sizes_agree(active_start, device, monkeypatch, integrator):
     """One thread per cell (the CPU layout) or blocks of lanes striding over the patch (CUDA), some kernels at
-    widths of their own or not: the same equations.
+    widths of their own or not: the same equations, with Heun's two rate kernels and RKL2's three.
     Only on CUDA: Warp's CPU device runs each thread as its own block, so lanes there cannot share a tile."""
     if not device.startswith("cuda"):
         pytest.skip("blocks of several lanes need a CUDA device")
@@ -74,7 +75,8 @@ def test_block_sizes_agree(active_start, device, monkeypatch):
     for block, lanes in ((1, {}), (128, {}), (256, {}), (128, own)):
         monkeypatch.setattr(stepper, "CUDA_CELL_BLOCK", block)  # the kernels are compiled for the block width
         monkeypatch.setattr(stepper, "CUDA_LANES", lanes)
-        sim = warpcell.Simulation.from_fields(phi, theta, ACTIVE, device=device, dtype="float64")
+        sim = warpcell.Simulation.from_fields(phi, theta, {**ACTIVE, "integrator": integrator}, device=device,
+                                              dtype="float64")
         assert sim.stepper.block == block
         assert sim.stepper.lanes(sim.stepper.kernels.force_and_torque) == lanes.get("forces", block)
         sim.step(10)

@@ -4,10 +4,10 @@ An evaluation needs three things in turn, one per global dependency: the tissue 
 forces, torques and the tissue velocity (``force_and_torque``; the pressure comes from the tissue sums);
 the fused rate-and-update (``rate_update``: dF/dphi, omega, the integrator's update, the clearing of a
 set of lattice sums, at the end of a step the recentred patch, and the tissue sums and areas of the
-state it writes). So the tissue sums of every state a Heun or Euler step makes come from the kernel
-that makes it, and an evaluation is two launches: a Heun step four, an Euler step two. A standalone
-``tissue_sums`` launch fills them only where no rate kernel did (``Workspace`` states when): before the
-first step, after an output evaluation or a change of state or stepper, and for RKL2's stage states.
+state it writes). So the tissue sums of every state a step makes come from the kernel that makes it,
+and an evaluation is two launches: a Heun step four, an Euler step two, an RKL2 step of s stages 2s. A
+standalone ``tissue_sums`` launch fills them only where no rate kernel did (``Workspace`` states when):
+before the first step, and after an output evaluation or a change of state or stepper.
 All buffers are allocated once, so a step is a fixed sequence of launches; on CUDA ``GRAPH_STEPS``
 steps are recorded once as a CUDA graph and replayed.
 """
@@ -181,7 +181,6 @@ class Workspace:
         self.theta_star = cells()
         self.centre_sums = cells(4)
         self.centre = cells(2)
-        self.shift = wp.zeros((N, 2), dtype=wp.int32, device=device)
         self.health = cells(5)
 
     @property
@@ -218,7 +217,7 @@ class Stepper:
         self.diagnostic_kernels = _Kernels(scalar, model.terms(diagnostics=True), nine, det, P, self.block,
                                            clear=False, lanes=lanes, ordered=self.ordered)
         self._lanes = {**self.kernels.lanes, **self.diagnostic_kernels.lanes}
-        self.centre_sums, self.recentre, self.shift_patches = patches.build(scalar)
+        self.centre_sums = patches.build(scalar)
         self.trig = [patches.trig_table(Lx, scalar, device), patches.trig_table(Ly, scalar, device)]
         self.cell_health = checks.build(scalar)
         self.ws = workspace or Workspace(N, P, Lx, self.rows, scalar, device)  # shareable: steppers of one state never overlap
@@ -239,8 +238,6 @@ class Stepper:
     def kernels_launched(self, output: bool = True) -> list:
         """Every kernel ``step`` launches, and with ``output`` those of ``diagnose`` too."""
         kernels = [*self.kernels.stepping(), self.diagnostic_kernels.clear_tissue, self.cell_health]
-        if self.numerics.integrator == "rkl2":
-            kernels += [self.centre_sums, self.recentre, self.shift_patches]
         if output:
             kernels += [*self.diagnostic_kernels.all(), self.centre_sums]
         return list(dict.fromkeys(kernels))
@@ -365,19 +362,14 @@ class Stepper:
         elif integrator == "euler":
             self.evaluate(phi, theta, origin, U.EULER, h=dt, out=(ws.phi_next, theta))
         else:
-            new_phi = self._rkl2_stages(phi, theta, origin)
-            self.launch_per_cell(self.centre_sums, [new_phi, origin, self.P, *self.trig, self.block], [ws.centre_sums])
-            wp.launch(self.recentre, self.N, [ws.centre_sums, self.Lx, self.Ly, self.P // 2], [origin, ws.shift, ws.centre],
-                      device=self.device)
-            self.launch_per_cell(self.shift_patches, [new_phi, ws.shift, self.P, self.block], [phi])
-            self.launch_tissue_sums(self.kernels, phi, theta, origin)  # the current set is zero: see _rkl2_stages
-        # Euler and Heun recentred the patches, moved phi there and summed it in their last kernel
+            self._rkl2_stages(phi, theta, origin)
+        # the last rate kernel recentred the patches, moved phi there and summed it
 
     def _rkl2_stages(self, phi, theta, origin):
-        """The s stages of RKL2; theta is updated in place, the new phi is returned (in one of three stage
-        buffers, rotated so that no stage overwrites what it reads). Each stage is one evaluation whose rate
-        kernel also forms the stage (``Update.LEGENDRE``) and sums it for the next; the last sums nothing,
-        since its patches are recentred after it (the current set then stays zero, see ``_launch_step``)."""
+        """The s stages of RKL2, from (phi, theta) into it. Each stage is one evaluation whose rate kernel also
+        forms the stage (``Update.LEGENDRE``, into one of three stage buffers, rotated so that no stage
+        overwrites what it reads) and sums it for the next; the last (``Update.LEGENDRE_LAST``) ends the step as
+        Heun's corrector does: it recentres the patches and moves the new phi onto them, into the state."""
         ws, dt = self.ws, self.numerics.dt
         mu_t1, stages = rkl2_coefficients(self.numerics.stages)
         bufs_phi = [ws.phi_star, ws.phi_next, ws.phi_third]
@@ -393,7 +385,6 @@ class Stepper:
             self.evaluate(*cur, origin, rates.Update.LEGENDRE_LAST if last else rates.Update.LEGENDRE, y0=(phi, theta),
                           out=out, recurrence=((mu, nu, mu_t * dt, gamma_t * dt), prev, (ws.k1_phi, ws.k1_theta)))
             prev = cur
-        return bufs_phi[len(stages) % 3]
 
     def step(self, state: State, n: int = 1):
         """Advance ``state`` by n full steps (on the GPU: replays of a CUDA graph of up to GRAPH_STEPS steps)."""
