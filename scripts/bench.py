@@ -28,15 +28,19 @@ RANDOM_MAX = 60000  # larger scenes start from the triangular lattice
 SPATIAL_ORDER = warpcell.cell_order.spatial_order
 
 
-def band_order(origin: np.ndarray, Lx: int, rows: int) -> np.ndarray:
-    """A trial order: bands one cell spacing high, walked left to right and back (boustrophedon), as a
-    triangular start is seeded row by row (arguments as ``cell_order.spatial_order``;
-    ``scripts/cell_locality.py`` models it)."""
+def z_order(origin: np.ndarray, Lx: int, rows: int) -> np.ndarray:
+    """A trial order, the default before session 14: a Z-order (Morton) curve over squares of about one cell
+    spacing (arguments as ``cell_order.spatial_order``; ``scripts/cell_locality.py`` models it)."""
     origin = np.asarray(origin)
     spacing = np.sqrt(Lx * rows / len(origin))
-    band = np.floor((origin[:, 1] + origin[:, 2]) / spacing).astype(np.int64)
-    x = np.where(band % 2 == 0, origin[:, 0], -origin[:, 0])
-    return np.lexsort((x, band)).astype(np.int32)
+    x = np.floor(origin[:, 0] / spacing).astype(np.uint64)
+    y = np.floor((origin[:, 1] + origin[:, 2]) / spacing).astype(np.uint64)
+    code = np.zeros(len(origin), dtype=np.uint64)
+    for bit in range(32):
+        one = np.uint64(1)
+        code |= ((x >> np.uint64(bit)) & one) << np.uint64(2 * bit)
+        code |= ((y >> np.uint64(bit)) & one) << np.uint64(2 * bit + 1)
+    return np.argsort(code, kind="stable").astype(np.int32)
 
 
 def seeded_order(origin, Lx, rows):
@@ -44,10 +48,10 @@ def seeded_order(origin, Lx, rows):
     return np.arange(len(origin), dtype=np.int32)
 
 
-# --order: warpcell.stepper.ORDERED_LAUNCH, and the order the ordered kernels get: the curve's, the seeded one
-# ("indirect": what the indirection alone costs) or bands
-ORDERS = {"auto": (None, SPATIAL_ORDER), "seeded": (False, SPATIAL_ORDER), "curve": (True, SPATIAL_ORDER),
-          "indirect": (True, seeded_order), "bands": (True, band_order)}
+# --order: warpcell.stepper.ORDERED_LAUNCH, and the order the ordered kernels get: bands (cell_order's), the seeded
+# one ("indirect": what the indirection alone costs) or the Z-order curve
+ORDERS = {"auto": (None, SPATIAL_ORDER), "seeded": (False, SPATIAL_ORDER), "bands": (True, SPATIAL_ORDER),
+          "indirect": (True, seeded_order), "curve": (True, z_order)}
 # the paper preset's model, dt and patch, read from warpcell/scenes/paper.toml (in the rows of session 2
 # its mu was 3 and its patch the automatic 41; mu does not change the cost, the patch does: P^2)
 _PRESET = load_preset("paper")
@@ -192,10 +196,10 @@ def main(argv=None):
     ap.add_argument("--min-blocks", type=int, nargs="+", default=[0],
                     help="blocks per SM the stepping kernels are compiled to fit (CUDA __launch_bounds__; 0: none)")
     ap.add_argument("--block", type=int, nargs="+", default=[None],
-                    help="threads per cell (default: 1 on CPU, warpcell.stepper.cuda_cell_block on CUDA: 128 or 256 by scene size)")
+                    help="threads per cell (default: 1 on CPU, warpcell.stepper.CUDA_CELL_BLOCK on CUDA)")
     ap.add_argument("--order", choices=list(ORDERS), nargs="+", default=["auto"],
-                    help="blocks serve cells as seeded, along a space-filling curve (warpcell/cell_order.py), "
-                         "as seeded through the ordered kernels (indirect), in bands (a trial), or as "
+                    help="blocks serve cells as seeded, in bands (warpcell/cell_order.py), as seeded through "
+                         "the ordered kernels (indirect), along a Z-order curve (a trial), or as "
                          "warpcell.stepper.ordered_launch picks by scene size (auto)")
     ap.add_argument("--lanes", type=parse_lanes, nargs="+", default=[{}],
                     help="kernels at widths of their own (warpcell.stepper.CUDA_LANES), one set per run: "

@@ -1,5 +1,5 @@
-"""The lattice a GPU's resident blocks touch at once, with cells served as seeded, along the Z-order curve
-(``warpcell.cell_order``) or in bands (a trial order, ``bench.py --order bands``): for each run of ``resident``
+"""The lattice a GPU's resident blocks touch at once, with cells served as seeded, in bands (``warpcell.cell_order``)
+or along a Z-order curve (a trial order, ``bench.py --order curve``): for each run of ``resident``
 consecutive blocks, the distinct lattice sites under their patches, in MB of the lattice fields a Heun evaluation
 reads and writes per site, against the card's L2; and how many of those blocks' patches cover a touched site on
 average (the blocks that add into one site at the same time).
@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from bench import RANDOM_MAX, band_order  # the scenes bench.py runs, and its trial order
+from bench import RANDOM_MAX, z_order  # the scenes bench.py runs, and its trial order
 from warpcell import cell_order, initial
 
 SITE_BYTES = 3 * 16 + 3 * 4 + 3 * 8  # three sets of float4 sums, sum phi and float2 velocity (float32)
@@ -55,8 +55,8 @@ def main(argv=None):
         for resident in args.resident:
             if resident > n:
                 continue
-            for name, order in (("seeded", np.arange(n)), ("Z-order", cell_order.spatial_order(origin, L, L)),
-                                ("bands", band_order(origin, L, L))):
+            for name, order in (("seeded", np.arange(n)), ("bands", cell_order.spatial_order(origin, L, L)),
+                                ("Z-order", z_order(origin, L, L))):
                 ws, cover = working_sets(origin, order, L, args.patch, resident)
                 print(f"N={n:>7} L={L:>5} ({'random' if random else 'triangular'}) resident={resident:>5} "
                       f"{name:8s}: {ws.mean():7.1f} MB touched at once (max {ws.max():6.1f}) of {lattice:7.1f} MB, "

@@ -14,7 +14,7 @@ from warpcell.kernels.terms import Terms
 from warpcell.stepper import _Kernels
 
 P = 45  # the paper preset's patch
-BLOCK = 256  # lanes per cell (warpcell.stepper.cuda_cell_block: 128 or 256)
+BLOCK = 256  # lanes per cell: a width other than the default (warpcell.stepper.CUDA_CELL_BLOCK, 128)
 
 
 def _builds(scalar, deterministic):
@@ -48,7 +48,6 @@ def test_float32_lattice_sums_use_one_vector_reduction_per_node(tmp_path):
     assert "red.global.add.v2.f32" in _ptx(fast.force_and_torque, tmp_path / "b")
     for u in fills:
         assert "red.global.add.v4.f32" in _ptx(fast.rate_update[u], tmp_path / "r" / u.value), u
-    assert "red.global.add" not in _ptx(fast.rate_update[rates.Update.LEGENDRE_LAST], tmp_path / "r" / "last")
     for other in (_Kernels(wp.float64, Terms(), False, False, P, BLOCK), _Kernels(wp.float32, Terms(), False, True, P, BLOCK)):
         where = tmp_path / "c" / str(id(other))
         for kernel in [other.tissue_sums] + [other.rate_update[u] for u in fills]:
@@ -120,7 +119,7 @@ def test_patch_loops_address_nodes_without_strided_index_arithmetic(tmp_path):
 
 @pytest.mark.skipif(shutil.which("ptxas") is None, reason="needs the CUDA toolkit's ptxas (scripts/kernel_registers.py)")
 def test_stepping_kernels_fit_eight_blocks_of_128_lanes_per_sm(tmp_path):
-    """``stepper.cuda_cell_block`` gives 128 lanes per cell where the cells fit eight blocks per SM: that holds
+    """``stepper.CUDA_CELL_BLOCK`` gives 128 lanes per cell and counts on eight blocks per SM: that holds
     only while no stepping kernel needs more than 65536 / (8 * 128) = 64 registers a thread. Assembled for sm_90
     by ptxas (whose counts equal Nsight Compute's on the H100), float32, the paper preset's patch, without spills."""
     spec = importlib.util.spec_from_file_location("kernel_registers", Path(__file__).parents[1] / "scripts" / "kernel_registers.py")

@@ -117,11 +117,3 @@ def test_ordered_launch_above_one_wave():
     """``stepper.ordered_launch``: cells in space order only where they outnumber one wave of blocks."""
     assert not stepper.ordered_launch(896, 132)  # the paper scene on an H100: its lattice fits the L2
     assert stepper.ordered_launch(8 * 132 + 1, 132) and stepper.ordered_launch(14336, 132)
-
-
-def test_cuda_block_width_follows_the_scene_size():
-    """``stepper.cuda_cell_block``: 128 lanes where every cell's block fits one wave (8 per SM), else 256."""
-    assert stepper.cuda_cell_block(896, 132) == 128  # the paper scene on an H100
-    assert stepper.cuda_cell_block(8 * 132, 132) == 128
-    assert stepper.cuda_cell_block(8 * 132 + 1, 132) == 256
-    assert stepper.cuda_cell_block(14336, 132) == 256

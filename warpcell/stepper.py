@@ -26,13 +26,16 @@ from warpcell.state import State
 from warpcell.transfer import CAPTURE_LOCK, Deferred, HostCopies
 
 
-CUDA_CELL_BLOCK = None  # threads per cell for the kernels that integrate over a patch; None: cuda_cell_block
+# threads per cell for the kernels that integrate over a patch: 128 at every scene size. Session 8 (H100) had 256 ahead
+# above one wave (14 336 cells: 485 vs 458 steps/s); on session 14's kernels (H200, two rounds each) 128 leads there:
+# 14 336 cells 949 vs 888, 114 688 cells 124.5 vs 114.6 steps/s (docs/BENCHMARKS.md, session 14)
+CUDA_CELL_BLOCK = 128
 # threads per cell of single kernels ("forces", "sums" or a rates.Update value such as "predict"), where they
 # differ from CUDA_CELL_BLOCK's: the kernels hold 40-64 registers, so each fills the SMs at its own width
 CUDA_LANES: dict[str, int] = {}
 CUDA_MIN_BLOCKS = 0  # blocks per SM the stepping kernels must fit (kernels/terms.py launch_bounds); 0: no bound
 GRAPH_STEPS = 10  # steps recorded in one CUDA graph: one graph launch per 10 steps, not per step
-# blocks of the forces and rate kernels serve cells along a space-filling curve (warpcell/cell_order.py), recomputed
+# blocks of the forces and rate kernels serve cells in space order (warpcell/cell_order.py), recomputed
 # from the patches' origins every REORDER_STEPS steps as cells move: None: where ``ordered_launch`` says; True or
 # False force it (never in deterministic mode)
 ORDERED_LAUNCH: bool | None = None
@@ -47,15 +50,8 @@ UPDATES = {"heun": (rates.Update.PREDICT, rates.Update.CORRECT), "euler": (rates
 
 def one_wave(cells: int, sm_count: int) -> bool:
     """Whether one block per cell fits the card in a single wave at 128 lanes (the kernels hold 40-64 registers
-    a thread, so 8 such blocks per SM): the scene size both launch rules below turn on."""
+    a thread, so 8 such blocks per SM): where ``ordered_launch`` turns on."""
     return cells <= 8 * sm_count
-
-
-def cuda_cell_block(cells: int, sm_count: int) -> int:
-    """Threads per cell on CUDA: 128 within one wave (``one_wave``), else 256. H100, session 8: the
-    896-cell paper scene takes 11 000 steps/s with 128 lanes and 10 000-10 300 with 256; 14 336 cells
-    458 with 128 and 485 with 256 (docs/BENCHMARKS.md)."""
-    return 128 if one_wave(cells, sm_count) else 256
 
 
 def ordered_launch(cells: int, sm_count: int) -> bool:
@@ -205,7 +201,7 @@ class Stepper:
         nine = numerics.stencil == "9pt"
         # One block per cell (a single thread per cell on the serial CPU device, where threads are costly). The
         # patch kernels are built for this P and block: set CUDA_CELL_BLOCK before building a stepper to change it.
-        self._block = 1 if device.is_cpu else CUDA_CELL_BLOCK or cuda_cell_block(N, device.sm_count)
+        self._block = 1 if device.is_cpu else CUDA_CELL_BLOCK
         min_blocks = 0 if device.is_cpu else CUDA_MIN_BLOCKS
         lanes = {} if device.is_cpu else CUDA_LANES
         det = numerics.deterministic
