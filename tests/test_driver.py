@@ -80,6 +80,36 @@ def test_clean_stop_and_resume_is_bit_exact(straight, tmp_path):
     assert_same_run(ref, store)
 
 
+def test_a_run_without_stress_stores_the_rest_and_resumes(straight, tmp_path):
+    """``output.stress = false``: the store lacks sigma_*, holds the other fields as the full run does, and the
+    full run's stress is -P I - zeta Q of its own pressure and Q (docs/FORMAT.md's rebuild); a stop and resume
+    of such a run continues it bit for bit."""
+    ref, scene = straight
+    lean = validate_scene({**{k: dict(v) for k, v in scene.items()}, "output": {**scene["output"], "stress": False}})
+    store = str(tmp_path / "lean.zarr")
+    sim = driver.start(lean, store)
+    calls = {"n": 0}
+
+    def stop_once():
+        calls["n"] += 1
+        return calls["n"] == 7
+
+    assert not sim.run(200, stop=stop_once)
+    driver.write_checkpoints(sim)
+    del sim
+    sim2, scene2 = driver.resume(store)
+    assert driver.run_to_end(sim2, scene2)
+    full, lean_t = open_trajectory(ref), open_trajectory(store)
+    assert lean_t.field_names == ("phi_sum", "Qxx", "Qxy", "vx", "vy", "pressure")
+    np.testing.assert_array_equal(lean_t.step, full.step)
+    for name in lean_t.field_names:
+        np.testing.assert_array_equal(lean_t.field(name, slice(None)), full.field(name, slice(None)), err_msg=name)
+    zeta = scene["model"]["zeta"]
+    p, qxx, qxy = (full.field(n, slice(None)).astype(np.float64) for n in ("pressure", "Qxx", "Qxy"))
+    for name, rebuilt in (("sigma_xx", -p - zeta * qxx), ("sigma_xy", -zeta * qxy), ("sigma_yy", -p + zeta * qxx)):
+        np.testing.assert_allclose(full.field(name, slice(None)), rebuilt, rtol=0, atol=1e-6, err_msg=name)
+
+
 def test_kill_minus_nine_and_resume_is_bit_exact(straight, tmp_path):
     ref, scene = straight
     path = tmp_path / "scene.toml"

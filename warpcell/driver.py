@@ -11,7 +11,7 @@ from typing import Any
 
 from warpcell.checkpoint import load_checkpoint
 from warpcell.errors import ParameterError, StoreError
-from warpcell.output import Checkpointer, Progress, TrajectoryOutput, start_writer
+from warpcell.output import Checkpointer, Progress, TrajectoryOutput, start_writer, trajectory_fields
 from warpcell.simulation import Simulation
 from warpcell.trajectory import TrajectoryWriter, open_trajectory
 
@@ -61,7 +61,8 @@ def start(scene: dict, store: str, *, device: str | None = None, overwrite: bool
     sim = build_simulation(scene, device)
     # the writer's child creates the store (this process never imports zarr) and stores frame 0
     frames = TrajectoryOutput.create(store, sim.state.Lx, sim.state.Ly, sim.n_cells, {"scene": scene},
-                                     dtype=scene["numerics"]["precision"], overwrite=overwrite)
+                                     dtype=scene["numerics"]["precision"], fields=trajectory_fields(scene),
+                                     overwrite=overwrite)
     first = Checkpointer(os.path.join(store, "checkpoints"), scene, follows=store)
     frames(sim)
     first(sim)  # stored after frame 0, on the other lane while frame 0's store is trimmed

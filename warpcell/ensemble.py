@@ -9,7 +9,7 @@ import os
 from typing import TYPE_CHECKING
 
 from warpcell.errors import ParameterError
-from warpcell.output import Checkpointer, TrajectoryOutput, start_writer
+from warpcell.output import Checkpointer, TrajectoryOutput, start_writer, trajectory_fields
 from warpcell.transfer import Deferred
 
 if TYPE_CHECKING:
@@ -102,7 +102,8 @@ def start_batch(scenes: list[dict], stores: list[str], *, device: str | None = N
     views = [ReplicaView(batch, b) for b in range(len(scenes))]
     # the writer's child creates the stores (this process never imports zarr)
     frames = EachReplica([TrajectoryOutput.create(store, lattice["Lx"], lattice["Ly"], cells["N"], {"scene": s},
-                                                  dtype=s["numerics"]["precision"]) for s, store in zip(scenes, stores)],
+                                                  dtype=s["numerics"]["precision"], fields=trajectory_fields(s))
+                          for s, store in zip(scenes, stores)],
                          views)
     checkpoints = EachReplica([Checkpointer(os.path.join(store, "checkpoints"), s, follows=store)
                                for s, store in zip(scenes, stores)], views)

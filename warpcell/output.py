@@ -9,7 +9,7 @@ import time
 from concurrent.futures import Future, ThreadPoolExecutor, wait
 
 from warpcell import __version__
-from warpcell.trajectory import TrajectoryWriter
+from warpcell.trajectory import FIELD_NAMES, STRESS_FIELDS, TrajectoryWriter
 from warpcell.transfer import Deferred
 from warpcell.writer_process import WriterProcess, leaves, map_leaves, payload_bytes
 
@@ -137,6 +137,11 @@ class _Requests:
             self.pending.pop(0).result()
 
 
+def trajectory_fields(scene: dict) -> tuple[str, ...]:
+    """The tissue fields a scene's trajectory stores: all, or without the stress (``output.stress = false``)."""
+    return tuple(f for f in FIELD_NAMES if scene["output"]["stress"] or f not in STRESS_FIELDS)
+
+
 class TrajectoryOutput:
     """Appends the tissue fields and per-cell series of the current (checked) state as one frame.
 
@@ -144,13 +149,15 @@ class TrajectoryOutput:
     (the default) the process's writer waits for it and stores it while the simulation steps on (the
     store then belongs to the writer's child process: ``writer`` is trimmed and not used again).
     ``create`` makes a new store in the writer's child, so that this process need not import zarr.
-    ``flush`` waits for the frames handed over.
+    Only the store's fields travel to the writer (``trajectory_fields``). ``flush`` waits for the frames
+    handed over.
     """
 
     def __init__(self, writer: TrajectoryWriter | None, background: bool = True):
         """``writer``: an open store (None only from ``create``, whose store the writer's child holds)."""
         self.writer = writer
         self.path = writer.path if writer is not None else None
+        self.fields = writer.field_names if writer is not None else None
         self.last_step = writer.last_step if writer is not None else None
         self._requests = _Requests() if background else None
         if self._requests is not None and writer is not None:
@@ -158,15 +165,15 @@ class TrajectoryOutput:
             self._requests.submit("open", writer.path, writer.fsync)
 
     @classmethod
-    def create(cls, path: str, Lx: int, Ly: int, N: int, attrs: dict, *, dtype: str, overwrite: bool = False,
-               background: bool = True) -> "TrajectoryOutput":
-        """A new store (``TrajectoryWriter.create``), made by the writer's child process with
-        ``background``, where it stays; a failure is raised at the next request or ``flush``."""
-        kwargs = {"dtype": dtype, "overwrite": overwrite}
+    def create(cls, path: str, Lx: int, Ly: int, N: int, attrs: dict, *, dtype: str, fields=FIELD_NAMES,
+               overwrite: bool = False, background: bool = True) -> "TrajectoryOutput":
+        """A new store (``TrajectoryWriter.create``) of the tissue ``fields``, made by the writer's child
+        process with ``background``, where it stays; a failure is raised at the next request or ``flush``."""
+        kwargs = {"dtype": dtype, "overwrite": overwrite, "field_names": list(fields)}
         if not background:
             return cls(TrajectoryWriter.create(path, Lx, Ly, N, attrs, **kwargs), background=False)
         out = cls(None)
-        out.path = path
+        out.path, out.fields = path, tuple(fields)
         out._requests.submit("create", path, Lx, Ly, N, attrs, kwargs)
         return out
 
@@ -175,11 +182,12 @@ class TrajectoryOutput:
             return  # this step's frame is already there (a resumed run starts on it)
         output = sim.request_output()
         self.last_step = sim.step_count
+        fields = output.then(lambda o: {f: o["fields"][f] for f in self.fields})
         if self._requests is None:
-            self.writer.append(sim.time, sim.step_count, output.result()["fields"], output.result()["cells"])
+            self.writer.append(sim.time, sim.step_count, fields.result(), output.result()["cells"])
         else:
-            self._requests.submit("append", self.path, sim.time, sim.step_count,
-                                  output.then(lambda o: o["fields"]), output.then(lambda o: o["cells"], 0))
+            self._requests.submit("append", self.path, sim.time, sim.step_count, fields,
+                                  output.then(lambda o: o["cells"], 0))
 
     def flush(self) -> None:
         """Wait until every frame handed over is in the store (re-raising a failed write), and trim the

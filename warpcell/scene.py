@@ -120,6 +120,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "frame_every": Key("float", 10.0, "a number > 0 (time units)", _gt(0)),
         "checkpoint_every": Key("float", 100.0, "a number > 0 (time units)", _gt(0)),
         "check_every": Key("int", 10, "an integer >= 1 (steps)", _ge(1)),
+        # sigma = -P I - zeta Q (MODEL.md section 2): the stress fields are pressure, Qxx, Qxy and zeta again, a third
+        # of a frame's bytes; false leaves them out of the trajectory (docs/FORMAT.md says how to rebuild them)
+        "stress": Key("bool", True, "true or false (store sigma_xx, sigma_xy, sigma_yy in the trajectory)"),
     },
     "checks": {
         "area_min": Key("float", 0.1, "a number in (0, 1) (fraction of A0)", lambda v: 0 < v < 1),

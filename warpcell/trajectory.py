@@ -46,6 +46,7 @@ __all__ = [
     "FORMAT",
     "FORMAT_VERSION",
     "FIELD_NAMES",
+    "STRESS_FIELDS",
     "CELL_NAMES",
     "CELL_PREFIX",
     "TrajectoryWriter",
@@ -56,6 +57,7 @@ __all__ = [
 FORMAT = "warpcell-trajectory"
 FORMAT_VERSION = 1
 FIELD_NAMES = ("phi_sum", "Qxx", "Qxy", "vx", "vy", "pressure", "sigma_xx", "sigma_xy", "sigma_yy")
+STRESS_FIELDS = ("sigma_xx", "sigma_xy", "sigma_yy")  # -P - zeta Qxx, -zeta Qxy, -P + zeta Qxx (scene: output.stress)
 CELL_NAMES = ("x", "y", "area", "theta", "vx", "vy", "Fx", "Fy", "tau", "omega")
 CELL_PREFIX = "cell_"
 _RESERVED = {"format", "format_version", "warpcell_version", "Lx", "Ly", "N", "dtype",
