@@ -76,7 +76,7 @@ class Update(Enum):
     def pairs_nodes(self) -> bool:
         """A lane takes two nodes per iteration. Not RKL2's last stage: its three extra inputs per node and the
         centre-of-mass sums need 72 registers with two nodes, more than the 64 that eight blocks of 128 lanes per
-        SM allow (tests/test_cuda_build.py); with one, each iteration still has eight loads in flight."""
+        SM allow (tests/test_cuda_build.py); with one, each iteration still has ten loads in flight."""
         return self is not Update.LEGENDRE_LAST
 
 
