@@ -16,14 +16,15 @@ nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv | tee "$OUT
 date -u
 [ -e /tmp/site/.compiled ] || { python3 -m compileall -q /tmp/site >/dev/null 2>&1; touch /tmp/site/.compiled; }
 date -u
-{ paper; paper $RKL2; paper $RKL2 $LEAN; paper $LEAN; paper $RKL2; paper $RKL2 $LEAN; } > "$OUT/run_timing.log"
+{ paper; paper $RKL2 $LEAN; paper $RKL2; paper $RKL2 $LEAN; paper $LEAN; }  # the first two compile > "$OUT/run_timing.log"
 grep -E "^== |imports|frames handed|stepping|writer busy: append" "$OUT/run_timing.log"
 date -u
-{ in_tree timeout 100 python scripts/bench.py --device cuda --sync-every 250 --cells 896 14336 114688 --steps 2000 --max-seconds 5
+{ in_tree timeout 100 python scripts/bench.py --device cuda --sync-every 250 --cells 896 14336 114688 --steps 2000 --max-seconds 3
   in_tree timeout 100 python scripts/bench.py --device cuda --sync-every 250 --cells 14336 --steps 2000 --max-seconds 3 \
-    --block 128 256 128 256 --order bands curve
-  in_tree timeout 100 python scripts/bench.py --device cuda --sync-every 250 --cells 917504 --steps 40 --max-seconds 5
+    --block 128 256 --order bands curve
 } 2>&1 | grep -v "^Module\|^Warp\|^   " | tee "$OUT/bench.log"
 date -u
-for d in /tmp /dev/shm; do echo "== TMPDIR=$d"; TMPDIR=$d in_tree timeout 40 python scripts/output_cost.py --codecs 2>&1 | tail -2; done | tee "$OUT/output_cost.log"
+for d in /tmp /dev/shm; do echo "== TMPDIR=$d"; TMPDIR=$d in_tree timeout 40 python scripts/output_cost.py --repeat 10 2>&1 | tail -1; done | tee "$OUT/output_cost.log"
+date -u
+in_tree timeout 60 python scripts/bench.py --device cuda --sync-every 250 --cells 917504 --steps 40 --max-seconds 3 2>&1 | grep "^N=" | tee -a "$OUT/bench.log"
 date -u
