@@ -16,7 +16,7 @@ nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv | tee "$OUT
 date -u
 [ -e /tmp/site/.compiled ] || { python3 -m compileall -q /tmp/site >/dev/null 2>&1; touch /tmp/site/.compiled; }
 date -u
-{ paper; paper $RKL2 $LEAN; paper $RKL2; paper $RKL2 $LEAN; paper $LEAN; }  # the first two compile > "$OUT/run_timing.log"
+{ paper; paper $RKL2 $LEAN; paper $RKL2; paper $RKL2 $LEAN; paper $LEAN; } > "$OUT/run_timing.log"  # the first two compile
 grep -E "^== |imports|frames handed|stepping|writer busy: append" "$OUT/run_timing.log"
 date -u
 { in_tree timeout 100 python scripts/bench.py --device cuda --sync-every 250 --cells 896 14336 114688 --steps 2000 --max-seconds 3
