@@ -54,10 +54,6 @@ class Update(Enum):
         return self in (Update.LEGENDRE, Update.LEGENDRE_LAST)
 
     @property
-    def writes_state(self) -> bool:
-        return self is not Update.OMEGA
-
-    @property
     def advances(self) -> bool:
         """y = y0 + h rate from the stage input y0 (Heun's predictor, RKL2's first stage, Euler)."""
         return self in (Update.STAGE, Update.PREDICT, Update.EULER)
@@ -65,7 +61,7 @@ class Update(Enum):
     @property
     def fills(self) -> bool:
         """Writes a new state, so it can scatter that state's tissue sums for the next evaluation."""
-        return self.writes_state
+        return self is not Update.OMEGA
 
     @property
     def ends_step(self) -> bool:
@@ -333,7 +329,7 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
                 omega[i] = w
             if wp.static(update.stores_rate):
                 rate_theta[i] = dt_theta
-            if wp.static(update.writes_state):
+            if wp.static(fills):
                 out_theta[i] = theta_new
 
     return rate_update

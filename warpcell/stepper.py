@@ -48,17 +48,12 @@ UPDATES = {"heun": (rates.Update.PREDICT, rates.Update.CORRECT), "euler": (rates
            "rkl2": (rates.Update.STAGE, rates.Update.LEGENDRE, rates.Update.LEGENDRE_LAST)}
 
 
-def one_wave(cells: int, sm_count: int) -> bool:
-    """Whether one block per cell fits the card in a single wave at 128 lanes (the kernels hold 40-64 registers
-    a thread, so 8 such blocks per SM): where ``ordered_launch`` turns on."""
-    return cells <= 8 * sm_count
-
-
 def ordered_launch(cells: int, sm_count: int) -> bool:
-    """Serve cells in space order on CUDA where they outnumber one wave of blocks (``one_wave``): the blocks in
-    flight then touch more lattice sums than the L2 holds, as seeded (``scripts/cell_locality.py``); below, the
-    whole lattice fits and the order would only add a dependent load at each block's start."""
-    return not one_wave(cells, sm_count)
+    """Serve cells in space order on CUDA where they outnumber one wave of blocks (8 per SM at 128 lanes: the
+    kernels hold 40-64 registers a thread): the blocks in flight then touch more lattice sums than the L2 holds,
+    as seeded (``scripts/cell_locality.py``); below, the whole lattice fits and the order would only add a
+    dependent load at each block's start."""
+    return cells > 8 * sm_count
 
 
 def cell_coefficients(model: ModelParameters) -> list[float]:
@@ -301,8 +296,8 @@ class Stepper:
         """One evaluation of the rates of the state (phi, theta), every quantity from this same state, ending
         in the fused rate-and-update kernel: ``update`` (a ``rates.Update``) says what it writes, from y0 =
         (phi, theta) at the start of the step (and for RKL2's recurrence, ``recurrence`` = ((mu, nu, mu~ dt,
-        gamma~ dt), Y_{j-2}, k1)), into ``rate`` and ``out``; at the end
-        of a step (Euler, Heun's corrector) the new phi goes, moved onto its recentred patch, into y0's phi.
+        gamma~ dt), Y_{j-2}, k1)), into ``rate`` and ``out``; at the end of a step (Euler, Heun's corrector,
+        RKL2's last stage) the new phi goes, moved onto its recentred patch, into y0's phi.
         ``summed``: the current set of lattice sums and the areas are this state's, filled by the previous
         rate kernel or ``prime``; else that set is zero and a standalone tissue_sums fills it first."""
         k = kernels or self.kernels
