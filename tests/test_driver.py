@@ -60,21 +60,27 @@ def straight(tmp_path_factory):
     return store, scene
 
 
-def test_clean_stop_and_resume_is_bit_exact(straight, tmp_path):
-    ref, scene = straight
-    store = str(tmp_path / "run.zarr")
+def stop_and_resume(scene, store):
+    """A new run stopped at its 7th check (an arbitrary check boundary, not a checkpoint one), checkpointed
+    there and resumed: the resumed simulation and its scene."""
     sim = driver.start(scene, store)
     calls = {"n": 0}
 
     def stop_after_a_while():
         calls["n"] += 1
-        return calls["n"] == 7  # an arbitrary check boundary, not a checkpoint one
+        return calls["n"] == 7
 
     sim_done = sim.run(200, stop=stop_after_a_while)
     assert not sim_done
     driver.write_checkpoints(sim)
     del sim
-    sim2, scene2 = driver.resume(store)
+    return driver.resume(store)
+
+
+def test_clean_stop_and_resume_is_bit_exact(straight, tmp_path):
+    ref, scene = straight
+    store = str(tmp_path / "run.zarr")
+    sim2, scene2 = stop_and_resume(scene, store)
     assert sim2.step_count == 70
     assert driver.run_to_end(sim2, scene2)
     assert_same_run(ref, store)
@@ -87,17 +93,7 @@ def test_a_run_without_stress_stores_the_rest_and_resumes(straight, tmp_path):
     ref, scene = straight
     lean = validate_scene({**{k: dict(v) for k, v in scene.items()}, "output": {**scene["output"], "stress": False}})
     store = str(tmp_path / "lean.zarr")
-    sim = driver.start(lean, store)
-    calls = {"n": 0}
-
-    def stop_once():
-        calls["n"] += 1
-        return calls["n"] == 7
-
-    assert not sim.run(200, stop=stop_once)
-    driver.write_checkpoints(sim)
-    del sim
-    sim2, scene2 = driver.resume(store)
+    sim2, scene2 = stop_and_resume(lean, store)
     assert driver.run_to_end(sim2, scene2)
     full, lean_t = open_trajectory(ref), open_trajectory(store)
     assert lean_t.field_names == ("phi_sum", "Qxx", "Qxy", "vx", "vy", "pressure")
