@@ -1,0 +1,52 @@
+#!/usr/bin/env bash
+# Session 15, call E, on main (.gpu/final: git archive HEAD warpcell kernels tests scripts pyproject.toml, kernels/
+# copied to warpcell/kernels): the whole CUDA test set; the paper run with Heun and with RKL2-5 at dt = 2, with and
+# without the stress fields (output.stress), in /tmp and in /dev/shm; bench.py's rows at the defaults (bands, 128
+# lanes) and lanes x orders at 14 336 cells; the writer's costs on /tmp and /dev/shm; the paper scene's speed vs
+# accuracy; 917 504 cells.   bash docs/results/session15/call-e.sh   (eight files under $OUT: the tool returns ~8)
+cd "$(dirname "$0")/../../.."
+mkdir -p "$OUT"
+export PYTHONUNBUFFERED=1
+in_tree() { (cd .gpu/final && PYTHONPATH=/tmp/site:$PWD "$@"); }
+paper() { echo "== paper TMPDIR=${TMPDIR:-/tmp} $*"; in_tree timeout 60 python scripts/run_timing.py paper --device cuda "$@" 2>&1 | grep -v "^Module\|^Warp\|^   "; }
+RKL2="--set numerics.integrator=rkl2 --set numerics.stages=5 --set numerics.dt=2"
+LEAN="--set output.stress=false"
+{ nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv; nproc; df -hT /tmp /dev/shm; } | tee "$OUT/gpu.txt"
+date -u
+[ -e /tmp/site/.compiled ] || { python3 -m compileall -q /tmp/site >/dev/null 2>&1; touch /tmp/site/.compiled; }
+in_tree env WARPCELL_TEST_DEVICE=cuda timeout 200 python3 -m pytest -q -p no:cacheprovider tests/test_reference.py \
+  tests/test_physics.py tests/test_stability.py tests/test_batch.py tests/test_determinism.py tests/test_fused_sums.py \
+  tests/test_transfer.py > "$OUT/cuda_tests.log" 2>&1
+echo "CUDA tests: $(tail -1 "$OUT/cuda_tests.log")"; grep -E "^(FAILED|ERROR)" "$OUT/cuda_tests.log" | head
+date -u
+{ paper; paper $RKL2 $LEAN; paper $RKL2; paper $RKL2 $LEAN; paper $LEAN
+  TMPDIR=/dev/shm paper $RKL2; TMPDIR=/dev/shm paper $RKL2 $LEAN; paper $RKL2 $LEAN; } > "$OUT/run_timing.log"  # the first two compile
+grep -E "^== |imports|frames handed|stepping|writer busy: append" "$OUT/run_timing.log"
+date -u
+{ for d in /tmp /dev/shm; do echo "== TMPDIR=$d"; TMPDIR=$d in_tree timeout 40 python scripts/output_cost.py --repeat 10 --codecs 2>&1 | tail -2; done
+  for d in /tmp /dev/shm; do python3 - "$d" <<'PY'
+import os, sys, time, tempfile, numpy as np
+from concurrent.futures import ThreadPoolExecutor
+buf = np.random.default_rng(0).random(160000, dtype=np.float32).tobytes()  # one 400^2 float32 field
+with tempfile.TemporaryDirectory(dir=sys.argv[1]) as d:
+    def put(k):
+        p = f"{d}/{k}"; open(p + ".t", "wb").write(buf); os.replace(p + ".t", p)
+    for threads in (1, 4, 8, 16):
+        with ThreadPoolExecutor(threads) as pool:
+            t = time.perf_counter()
+            for r in range(20): list(pool.map(put, range(9 * r, 9 * r + 9)))
+            print(f"{sys.argv[1]}: nine 640 kB files written and renamed, {threads:2d} threads: {(time.perf_counter() - t) / 20 * 1e3:.2f} ms a frame")
+PY
+  done; } 2>&1 | tee "$OUT/output_cost.log"
+date -u
+{ in_tree timeout 100 python scripts/bench.py --device cuda --sync-every 250 --cells 896 14336 114688 --steps 2000 --max-seconds 3
+  in_tree timeout 100 python scripts/bench.py --device cuda --sync-every 250 --cells 14336 --steps 2000 --max-seconds 3 \
+    --block 128 256 --order bands curve
+} 2>&1 | grep -v "^Module\|^Warp\|^   " | tee "$OUT/bench.log"
+date -u
+in_tree timeout 120 python scripts/speed_accuracy.py --device cuda --scene paper --csv "$OUT/speed_accuracy_paper_gpu.csv" \
+  --plot "$OUT/speed_accuracy_paper_gpu.png" > "$OUT/speed_accuracy_paper_gpu.log" 2>&1
+grep -v Module "$OUT/speed_accuracy_paper_gpu.log" | tail -n 4
+date -u
+in_tree timeout 60 python scripts/bench.py --device cuda --sync-every 250 --cells 917504 --steps 40 --max-seconds 3 2>&1 | grep "^N=" | tee -a "$OUT/bench.log"
+date -u
