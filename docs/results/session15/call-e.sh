@@ -31,13 +31,13 @@ import os, sys, time, tempfile, numpy as np
 from concurrent.futures import ThreadPoolExecutor
 buf = np.random.default_rng(0).random(160000, dtype=np.float32).tobytes()  # one 400^2 float32 field
 with tempfile.TemporaryDirectory(dir=sys.argv[1]) as d:
-    def put(k):
-        p = f"{d}/{k}"; open(p + ".t", "wb").write(buf); os.replace(p + ".t", p)
-    for threads in (1, 4, 8, 16):
+    for threads in (1, 4, 8, 16, 1):
+        def put(k):
+            p = f"{d}/{threads}-{k}"; open(p + ".t", "wb").write(buf); os.replace(p + ".t", p)
         with ThreadPoolExecutor(threads) as pool:
             t = time.perf_counter()
-            for r in range(20): list(pool.map(put, range(9 * r, 9 * r + 9)))
-            print(f"{sys.argv[1]}: nine 640 kB files written and renamed, {threads:2d} threads: {(time.perf_counter() - t) / 20 * 1e3:.2f} ms a frame")
+            for r in range(40): list(pool.map(put, range(9 * r, 9 * r + 9)))
+            print(f"{sys.argv[1]}: nine 640 kB files written and renamed, {threads:2d} threads: {(time.perf_counter() - t) / 40 * 1e3:.2f} ms a frame")
 PY
   done; } 2>&1 | tee "$OUT/output_cost.log"
 date -u
