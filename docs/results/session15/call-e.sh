@@ -11,7 +11,8 @@ in_tree() { (cd .gpu/final && PYTHONPATH=/tmp/site:$PWD "$@"); }
 paper() { echo "== paper TMPDIR=${TMPDIR:-/tmp} $*"; in_tree timeout 60 python scripts/run_timing.py paper --device cuda "$@" 2>&1 | grep -v "^Module\|^Warp\|^   "; }
 RKL2="--set numerics.integrator=rkl2 --set numerics.stages=5 --set numerics.dt=2"
 LEAN="--set output.stress=false"
-{ nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv; nproc; df -hT /tmp /dev/shm; } | tee "$OUT/gpu.txt"
+{ nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv; nproc; df -hT /tmp /dev/shm
+  grep -H . /proc/sys/vm/dirty_* /sys/fs/cgroup/memory.max 2>/dev/null; } | tee "$OUT/gpu.txt"
 date -u
 [ -e /tmp/site/.compiled ] || { python3 -m compileall -q /tmp/site >/dev/null 2>&1; touch /tmp/site/.compiled; }
 in_tree env WARPCELL_TEST_DEVICE=cuda timeout 200 python3 -m pytest -q -p no:cacheprovider tests/test_reference.py \
