@@ -2,8 +2,7 @@
 # Session 15, call E, on main (.gpu/final: git archive HEAD warpcell kernels tests scripts pyproject.toml, kernels/
 # copied to warpcell/kernels): the whole CUDA test set; the paper run with Heun and with RKL2-5 at dt = 2, with and
 # without the stress fields (output.stress), in /tmp and in /dev/shm; bench.py's rows at the defaults (bands, 128
-# lanes) and lanes x orders at 14 336 cells; the writer's costs on /tmp and /dev/shm; the paper scene's speed vs
-# accuracy; 917 504 cells.   bash docs/results/session15/call-e.sh   (eight files under $OUT: the tool returns ~8)
+# lanes); the writer's costs on /tmp and /dev/shm; the paper scene's speed vs accuracy (cut to ~400 s).   bash docs/results/session15/call-e.sh   (eight files under $OUT: the tool returns ~8)
 cd "$(dirname "$0")/../../.."
 mkdir -p "$OUT"
 export PYTHONUNBUFFERED=1
@@ -20,8 +19,7 @@ in_tree env WARPCELL_TEST_DEVICE=cuda timeout 200 python3 -m pytest -q -p no:cac
   tests/test_transfer.py > "$OUT/cuda_tests.log" 2>&1
 echo "CUDA tests: $(tail -1 "$OUT/cuda_tests.log")"; grep -E "^(FAILED|ERROR)" "$OUT/cuda_tests.log" | head
 date -u
-{ paper; paper $RKL2 $LEAN; paper $RKL2; paper $RKL2 $LEAN; paper $LEAN
-  TMPDIR=/dev/shm paper $RKL2; TMPDIR=/dev/shm paper $RKL2 $LEAN; paper $RKL2 $LEAN; } > "$OUT/run_timing.log"  # the first two compile
+{ paper; paper $RKL2 $LEAN; paper $RKL2; paper $RKL2 $LEAN; TMPDIR=/dev/shm paper $RKL2; TMPDIR=/dev/shm paper $RKL2 $LEAN; } > "$OUT/run_timing.log"  # the first two compile
 grep -E "^== |imports|frames handed|stepping|writer busy: append" "$OUT/run_timing.log"
 date -u
 { for d in /tmp /dev/shm; do echo "== TMPDIR=$d"; TMPDIR=$d in_tree timeout 40 python scripts/output_cost.py --repeat 10 --codecs 2>&1 | tail -2; done
@@ -32,24 +30,22 @@ import os, sys, time, tempfile, numpy as np
 from concurrent.futures import ThreadPoolExecutor
 buf = np.random.default_rng(0).random(160000, dtype=np.float32).tobytes()  # one 400^2 float32 field
 with tempfile.TemporaryDirectory(dir=sys.argv[1]) as d:
-    for threads in (1, 4, 8, 16, 1):
+    for threads, rename in ((1, 1), (4, 1), (8, 1), (16, 1), (1, 1), (8, 0), (1, 0)):
         def put(k):
-            p = f"{d}/{threads}-{k}"; open(p + ".t", "wb").write(buf); os.replace(p + ".t", p)
+            p = f"{d}/{threads}-{rename}-{k}"; open(p + ".t" * rename, "wb").write(buf)
+            if rename: os.replace(p + ".t", p)
         with ThreadPoolExecutor(threads) as pool:
             t = time.perf_counter()
             for r in range(40): list(pool.map(put, range(9 * r, 9 * r + 9)))
-            print(f"{sys.argv[1]}: nine 640 kB files written and renamed, {threads:2d} threads: {(time.perf_counter() - t) / 40 * 1e3:.2f} ms a frame")
+            print(f"{sys.argv[1]}: nine 640 kB files written{' and renamed' * rename}, {threads:2d} threads: {(time.perf_counter() - t) / 40 * 1e3:.2f} ms a frame")
 PY
   done; } 2>&1 | tee "$OUT/output_cost.log"
 date -u
-{ in_tree timeout 100 python scripts/bench.py --device cuda --sync-every 250 --cells 896 14336 114688 --steps 2000 --max-seconds 3
-  in_tree timeout 100 python scripts/bench.py --device cuda --sync-every 250 --cells 14336 --steps 2000 --max-seconds 3 \
-    --block 128 256 --order bands curve
+{ in_tree timeout 90 python scripts/bench.py --device cuda --sync-every 250 --cells 896 14336 114688 --steps 2000 --max-seconds 3
 } 2>&1 | grep -v "^Module\|^Warp\|^   " | tee "$OUT/bench.log"
 date -u
 in_tree timeout 120 python scripts/speed_accuracy.py --device cuda --scene paper --csv "$OUT/speed_accuracy_paper_gpu.csv" \
   --plot "$OUT/speed_accuracy_paper_gpu.png" > "$OUT/speed_accuracy_paper_gpu.log" 2>&1
 grep -v Module "$OUT/speed_accuracy_paper_gpu.log" | tail -n 4
 date -u
-in_tree timeout 60 python scripts/bench.py --device cuda --sync-every 250 --cells 917504 --steps 40 --max-seconds 3 2>&1 | grep "^N=" | tee -a "$OUT/bench.log"
 date -u
