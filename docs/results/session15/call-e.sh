@@ -2,7 +2,8 @@
 # Session 15, call E, on main (.gpu/final: git archive HEAD warpcell kernels tests scripts pyproject.toml, kernels/
 # copied to warpcell/kernels): the whole CUDA test set; the paper run with Heun and with RKL2-5 at dt = 2, with and
 # without the stress fields (output.stress), in /tmp and in /dev/shm; bench.py's rows at the defaults (bands, 128
-# lanes); the writer's costs on /tmp and /dev/shm; the paper scene's speed vs accuracy (cut to ~400 s).   bash docs/results/session15/call-e.sh   (eight files under $OUT: the tool returns ~8)
+# lanes); the writer's costs on /tmp and /dev/shm; the paper scene's speed vs accuracy (cut to ~400 s).
+#   bash docs/results/session15/call-e.sh        (eight files under $OUT: the tool returns about eight)
 cd "$(dirname "$0")/../../.."
 mkdir -p "$OUT"
 export PYTHONUNBUFFERED=1
@@ -47,5 +48,4 @@ date -u
 in_tree timeout 120 python scripts/speed_accuracy.py --device cuda --scene paper --csv "$OUT/speed_accuracy_paper_gpu.csv" \
   --plot "$OUT/speed_accuracy_paper_gpu.png" > "$OUT/speed_accuracy_paper_gpu.log" 2>&1
 grep -v Module "$OUT/speed_accuracy_paper_gpu.log" | tail -n 4
-date -u
 date -u
