@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Session 15, call E, on main (.gpu/final: git archive HEAD warpcell kernels tests scripts pyproject.toml, kernels/
-# copied to warpcell/kernels): the whole CUDA test set; the paper run with Heun and with RKL2-5 at dt = 2, with and
-# without the stress fields (output.stress), in /tmp and in /dev/shm; bench.py's rows at the defaults (bands, 128
-# lanes); the writer's costs on /tmp and /dev/shm; the paper scene's speed vs accuracy (cut to ~400 s).
+# copied to warpcell/kernels), most important first (a call cut short still returns its files): the paper run with
+# Heun and with RKL2-5 at dt = 2, with and without the stress fields (output.stress), in /tmp and in /dev/shm; the
+# writer's costs on /tmp and /dev/shm; the whole CUDA test set; bench.py's rows at the defaults (bands, 128 lanes);
+# the paper scene's speed vs accuracy (~400 s in all).
 #   bash docs/results/session15/call-e.sh        (eight files under $OUT: the tool returns about eight)
 cd "$(dirname "$0")/../../.."
 mkdir -p "$OUT"
@@ -15,11 +16,6 @@ LEAN="--set output.stress=false"
   grep -H . /proc/sys/vm/dirty_* /sys/fs/cgroup/memory.max 2>/dev/null; } | tee "$OUT/gpu.txt"
 date -u
 [ -e /tmp/site/.compiled ] || { python3 -m compileall -q /tmp/site >/dev/null 2>&1; touch /tmp/site/.compiled; }
-in_tree env WARPCELL_TEST_DEVICE=cuda timeout 200 python3 -m pytest -q -p no:cacheprovider tests/test_reference.py \
-  tests/test_physics.py tests/test_stability.py tests/test_batch.py tests/test_determinism.py tests/test_fused_sums.py \
-  tests/test_transfer.py > "$OUT/cuda_tests.log" 2>&1
-echo "CUDA tests: $(tail -1 "$OUT/cuda_tests.log")"; grep -E "^(FAILED|ERROR)" "$OUT/cuda_tests.log" | head
-date -u
 { paper; paper $RKL2 $LEAN; paper $RKL2; paper $RKL2 $LEAN; TMPDIR=/dev/shm paper $RKL2; TMPDIR=/dev/shm paper $RKL2 $LEAN; } > "$OUT/run_timing.log"  # the first two compile
 grep -E "^== |imports|frames handed|stepping|writer busy: append" "$OUT/run_timing.log"
 date -u
@@ -41,6 +37,11 @@ with tempfile.TemporaryDirectory(dir=sys.argv[1]) as d:
             print(f"{sys.argv[1]}: nine 640 kB files written{' and renamed' * rename}, {threads:2d} threads: {(time.perf_counter() - t) / 40 * 1e3:.2f} ms a frame")
 PY
   done; } 2>&1 | tee "$OUT/output_cost.log"
+date -u
+in_tree env WARPCELL_TEST_DEVICE=cuda timeout 200 python3 -m pytest -q -p no:cacheprovider tests/test_reference.py \
+  tests/test_physics.py tests/test_stability.py tests/test_batch.py tests/test_determinism.py tests/test_fused_sums.py \
+  tests/test_transfer.py > "$OUT/cuda_tests.log" 2>&1
+echo "CUDA tests: $(tail -1 "$OUT/cuda_tests.log")"; grep -E "^(FAILED|ERROR)" "$OUT/cuda_tests.log" | head
 date -u
 { in_tree timeout 90 python scripts/bench.py --device cuda --sync-every 250 --cells 896 14336 114688 --steps 2000 --max-seconds 3
 } 2>&1 | grep -v "^Module\|^Warp\|^   " | tee "$OUT/bench.log"
