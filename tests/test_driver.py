@@ -88,8 +88,8 @@ def test_clean_stop_and_resume_is_bit_exact(straight, tmp_path):
 
 def test_a_run_without_stress_stores_the_rest_and_resumes(straight, tmp_path):
     """``output.stress = false``: the store lacks sigma_*, holds the other fields as the full run does, and the
-    full run's stress is -P I - zeta Q of its own pressure and Q (docs/FORMAT.md's rebuild); a stop and resume
-    of such a run continues it bit for bit."""
+    full run's stress is -P I - zeta Q of its own pressure and Q (docs/FORMAT.md's rebuild), which the lean store's
+    ``field`` gives; a stop and resume of such a run continues it bit for bit."""
     ref, scene = straight
     lean = validate_scene({**{k: dict(v) for k, v in scene.items()}, "output": {**scene["output"], "stress": False}})
     store = str(tmp_path / "lean.zarr")
@@ -103,7 +103,12 @@ def test_a_run_without_stress_stores_the_rest_and_resumes(straight, tmp_path):
     zeta = scene["model"]["zeta"]
     p, qxx, qxy = (full.field(n, slice(None)).astype(np.float64) for n in ("pressure", "Qxx", "Qxy"))
     for name, rebuilt in (("sigma_xx", -p - zeta * qxx), ("sigma_xy", -zeta * qxy), ("sigma_yy", -p + zeta * qxx)):
-        np.testing.assert_allclose(full.field(name, slice(None)), rebuilt, rtol=0, atol=1e-6, err_msg=name)
+        stored = full.field(name, slice(None))
+        np.testing.assert_allclose(stored, rebuilt, rtol=0, atol=1e-6, err_msg=name)
+        np.testing.assert_allclose(lean_t.field(name, slice(None)), stored, rtol=0, atol=1e-6, err_msg=name)
+        np.testing.assert_allclose(lean_t.field(name, 3), stored[3], rtol=0, atol=1e-6, err_msg=name)
+    with pytest.raises(KeyError, match="no field 'sigma_zz'"):
+        lean_t.field("sigma_zz")
 
 
 def test_kill_minus_nine_and_resume_is_bit_exact(straight, tmp_path):

@@ -452,10 +452,25 @@ class Trajectory:
             raise StoreError(f"{self.path}: array '{name}' is unreadable, corrupt chunk ({type(e).__name__})") from None
 
     def field(self, name: str, frames=slice(None)) -> np.ndarray:
-        """Lattice field ``name`` for the given frames (int, slice or index array): (n, Ly, Lx)."""
-        if name not in self.field_names:
-            raise KeyError(f"no field {name!r}; fields are {list(self.field_names)}")
-        return self._read(name, frames)
+        """Lattice field ``name`` for the given frames (int, slice or index array): (n, Ly, Lx). A store
+        written with ``output.stress = false`` gives the stress too, rebuilt from what it holds."""
+        if name in self.field_names:
+            return self._read(name, frames)
+        if name in STRESS_FIELDS and self._holds_stress_sources():
+            return self._stress(name, frames)
+        raise KeyError(f"no field {name!r}; fields are {list(self.field_names)}")
+
+    def _holds_stress_sources(self) -> bool:
+        zeta = ((self.scene or {}).get("model") or {}).get("zeta")
+        return isinstance(zeta, (int, float)) and {"pressure", "Qxx", "Qxy"} <= set(self.field_names)
+
+    def _stress(self, name: str, frames) -> np.ndarray:
+        """sigma = -P I - zeta Q (MODEL.md section 2), in the store's dtype as ``kernels/tissue.py`` computes it."""
+        zeta = self.dtype.type(self.scene["model"]["zeta"])
+        if name == "sigma_xy":
+            return -zeta * self._read("Qxy", frames)
+        p, zq = self._read("pressure", frames), zeta * self._read("Qxx", frames)
+        return -p - zq if name == "sigma_xx" else -p + zq
 
     def cell(self, name: str, frames=slice(None)) -> np.ndarray:
         """Per-cell quantity ``name`` (without the ``cell_`` prefix) for the frames: (n, N)."""
