@@ -15,4 +15,4 @@ LEAN="--set output.stress=false"
 { paper $RKL2 $LEAN; paper $RKL2; paper $RKL2 $LEAN; TMPDIR=/dev/shm paper $RKL2 $LEAN; } > "$OUT/run_timing.log"
 grep -E "^== |imports|frames handed|stepping|writer busy: (append|checkpoint)" "$OUT/run_timing.log"
 sed -n '/^import os, sys/,/^PY$/p' docs/results/session15/call-e.sh | head -n -1 > /tmp/probe.py
-for d in /tmp /dev/shm; do timeout 20 python3 /tmp/probe.py "$d"; done 2>&1 | tee "$OUT/probe.log"
+for d in /tmp /dev/shm; do in_tree timeout 20 python3 /tmp/probe.py "$d"; done 2>&1 | tee "$OUT/probe.log"
