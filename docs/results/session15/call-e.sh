@@ -22,7 +22,7 @@ date -u
 { for d in /tmp /dev/shm; do echo "== TMPDIR=$d"; TMPDIR=$d in_tree timeout 40 python scripts/output_cost.py --repeat 10 --codecs 2>&1 | tail -2; done
   echo "== two output_cost.py processes at once (TMPDIR=/tmp): do two writer children scale?"
   for k in 1 2; do in_tree timeout 40 python scripts/output_cost.py --repeat 10 2>&1 | tail -1 & done; wait
-  for d in /tmp /dev/shm; do python3 - "$d" <<'PY'
+  for d in /tmp /dev/shm; do in_tree python3 - "$d" <<'PY'
 import os, sys, time, tempfile, numpy as np
 from concurrent.futures import ThreadPoolExecutor
 buf = np.random.default_rng(0).random(160000, dtype=np.float32).tobytes()  # one 400^2 float32 field
