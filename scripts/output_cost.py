@@ -7,6 +7,7 @@ fsync and the rest (checkpoint.py fsyncs every file and directory before it comm
 
     python scripts/output_cost.py                 # the paper scene: 400^2 lattice, 896 cells, patch 45
     python scripts/output_cost.py --codecs        # and the append with the frames' chunks left uncompressed
+    python scripts/output_cost.py --no-stress     # a frame without sigma_xx/xy/yy (the scene key output.stress = false)
 
 ``--codecs`` times what the append would cost if the store's frames were not Zstd-compressed: the chunk files
 written raw, and raw with a CRC32C checksum (the integrity check Zstd's content checksum gives now). Neither is a
@@ -26,7 +27,7 @@ import zarr
 
 from warpcell import checkpoint
 from warpcell.simulation import CELL_SERIES, TISSUE_FIELDS
-from warpcell.trajectory import TrajectoryWriter
+from warpcell.trajectory import STRESS_FIELDS, TrajectoryWriter
 
 
 class Raw:
@@ -64,11 +65,13 @@ def main(argv=None):
     ap.add_argument("--concurrency", type=int, nargs="+", default=[zarr.config.get("async.concurrency")],
                     help="zarr's async.concurrency values to time the frame append with")
     ap.add_argument("--codecs", action="store_true", help="also time the append with uncompressed chunk files")
+    ap.add_argument("--no-stress", action="store_true", help="frames without the stress fields (output.stress = false)")
     args = ap.parse_args(argv)
     rng = np.random.default_rng(0)
     # smooth fields (compress like simulation output, unlike white noise)
     x = np.linspace(0, 8 * np.pi, args.L, dtype=np.float32)
-    fields = {n: (np.sin(x[None, :] + k) * np.cos(x[:, None] - k)).astype(np.float32) for k, n in enumerate(TISSUE_FIELDS)}
+    names = [n for n in TISSUE_FIELDS if not (args.no_stress and n in STRESS_FIELDS)]
+    fields = {n: (np.sin(x[None, :] + k) * np.cos(x[:, None] - k)).astype(np.float32) for k, n in enumerate(names)}
     cells = {n: rng.random(args.cells, dtype=np.float32) for n in CELL_SERIES}
     r = np.hypot(*np.meshgrid(np.arange(args.patch) - args.patch // 2, np.arange(args.patch) - args.patch // 2))
     disc = (0.5 * (1 - np.tanh((r - 8) / 2))).astype(np.float32)
@@ -76,7 +79,7 @@ def main(argv=None):
               "theta": rng.random(args.cells, dtype=np.float32)}
     with tempfile.TemporaryDirectory(dir=os.environ.get("TMPDIR")) as d:
         w = TrajectoryWriter.create(os.path.join(d, "t.zarr"), args.L, args.L, args.cells,
-                                    field_names=TISSUE_FIELDS, cell_names=CELL_SERIES)
+                                    field_names=names, cell_names=CELL_SERIES)
         frame = {}
         for n, c in enumerate(args.concurrency):
             with zarr.config.set({"async.concurrency": c}):
@@ -102,7 +105,7 @@ def main(argv=None):
         unsynced = median_ms(lambda k: checkpoint.save_checkpoint(ckpt, arrays, {"step": 1000 + k}), args.repeat)
         checkpoint._fsync_tree, checkpoint._fsync_path = fsync_tree, fsync_path
     appends = ", ".join(f"{ms:.1f} ms (zarr async.concurrency {c})" for c, ms in frame.items())
-    print(f"{args.cells} cells, {args.L}^2, patch {args.patch}: frame append {appends}; "
+    print(f"{args.cells} cells, {args.L}^2, patch {args.patch}, {len(names)} fields: frame append {appends}; "
           f"checkpoint save {save:.1f} ms ({save - unsynced:.1f} ms of it fsync)")
     if codecs:
         print("frame append by chunk encoding: " + ", ".join(f"{label} {ms:.1f} ms" for label, ms in codecs.items()))
