@@ -4,7 +4,7 @@
 # Heun and with RKL2-5 at dt = 2, with and without the stress fields (output.stress), in /tmp and in /dev/shm; the
 # writer's costs on /tmp and /dev/shm; the whole CUDA test set; bench.py's rows at the defaults (bands, 128 lanes);
 # the paper scene's speed vs accuracy (~400 s in all).
-#   bash docs/results/session15/call-e.sh        (eight files under $OUT: the tool returns about eight)
+#   bash docs/results/session15-prepared/call-e.sh        (eight files under $OUT: the tool returns about eight)
 cd "$(dirname "$0")/../../.."
 mkdir -p "$OUT"
 export PYTHONUNBUFFERED=1
