@@ -8,6 +8,7 @@ fsync and the rest (checkpoint.py fsyncs every file and directory before it comm
     python scripts/output_cost.py                 # the paper scene: 400^2 lattice, 896 cells, patch 45
     python scripts/output_cost.py --codecs        # and the append with the frames' chunks left uncompressed
     python scripts/output_cost.py --no-stress     # a frame without sigma_xx/xy/yy (the scene key output.stress = false)
+    python scripts/output_cost.py --sustained 301 # a paper run's frames back to back: does the disk keep up?
 
 ``--codecs`` times what the append would cost if the store's frames were not Zstd-compressed: the chunk files
 written raw, and raw with a CRC32C checksum (the integrity check Zstd's content checksum gives now). Neither is a
@@ -66,6 +67,8 @@ def main(argv=None):
                     help="zarr's async.concurrency values to time the frame append with")
     ap.add_argument("--codecs", action="store_true", help="also time the append with uncompressed chunk files")
     ap.add_argument("--no-stress", action="store_true", help="frames without the stress fields (output.stress = false)")
+    ap.add_argument("--sustained", type=int, default=0, metavar="FRAMES",
+                    help="then append this many frames back to back and print the first and last tenth's mean")
     args = ap.parse_args(argv)
     rng = np.random.default_rng(0)
     # smooth fields (compress like simulation output, unlike white noise)
@@ -98,6 +101,12 @@ def main(argv=None):
                     times[label].append(time.perf_counter() - t)
                     step += 1
             codecs = {label: 1e3 * statistics.median(ts) for label, ts in times.items()}
+        sustained = []
+        step = w.frames_complete
+        for k in range(args.sustained):  # a few seconds of appends outlast what the page cache takes without writeback
+            t = time.perf_counter()
+            w.append(float(step + k), step + k, fields, cells)
+            sustained.append(time.perf_counter() - t)
         ckpt = os.path.join(d, "checkpoints")
         save = median_ms(lambda k: checkpoint.save_checkpoint(ckpt, arrays, {"step": k}), args.repeat)
         fsync_tree, fsync_path = checkpoint._fsync_tree, checkpoint._fsync_path
@@ -109,6 +118,12 @@ def main(argv=None):
           f"checkpoint save {save:.1f} ms ({save - unsynced:.1f} ms of it fsync)")
     if codecs:
         print("frame append by chunk encoding: " + ", ".join(f"{label} {ms:.1f} ms" for label, ms in codecs.items()))
+    if sustained:
+        tenth = max(1, len(sustained) // 10)
+        mb = sum(v.nbytes for v in (*fields.values(), *cells.values())) / 1e6
+        print(f"{len(sustained)} appends back to back ({mb:.1f} MB of values each): {1e3 * statistics.mean(sustained):.1f} ms "
+              f"a frame on average, first tenth {1e3 * statistics.mean(sustained[:tenth]):.1f} ms, last tenth "
+              f"{1e3 * statistics.mean(sustained[-tenth:]):.1f} ms; {mb * len(sustained) / sum(sustained):.0f} MB/s")
 
 
 if __name__ == "__main__":

@@ -20,7 +20,7 @@ date -u
 grep -E "^== |imports|frames handed|stepping|writer busy: append" "$OUT/run_timing.log"
 date -u
 { for d in /tmp /dev/shm; do echo "== TMPDIR=$d"; TMPDIR=$d in_tree timeout 40 python scripts/output_cost.py --repeat 10 --codecs 2>&1 | tail -2
-    TMPDIR=$d in_tree timeout 40 python scripts/output_cost.py --repeat 10 --no-stress 2>&1 | tail -1; done
+    for lean in "" --no-stress; do TMPDIR=$d in_tree timeout 40 python scripts/output_cost.py --repeat 3 --sustained 301 $lean 2>&1 | tail -2; done; done
   echo "== two output_cost.py processes at once (TMPDIR=/tmp): do two writer children scale?"
   for k in 1 2; do in_tree timeout 40 python scripts/output_cost.py --repeat 10 2>&1 | tail -1 & done; wait
   for d in /tmp /dev/shm; do in_tree python3 - "$d" <<'PY'
