@@ -5,6 +5,10 @@
 # writer's costs on /tmp and /dev/shm; the whole CUDA test set; bench.py's rows at the defaults (bands, 128 lanes);
 # the paper scene's speed vs accuracy (~400 s in all).
 #   bash docs/results/session15-prepared/call-e.sh        (eight files under $OUT: the tool returns about eight)
+# As the third staging call (bash ../shared/gpu/stage-wheels.sh; the first two as it prints), carry .gpu/3 and .gpu/final:
+#   cp .gpu/3/* /tmp/stage/ && (cd /tmp/stage && cat warp.part.0* > "$(cat warp.name)" && sha256sum -c warp.sha256 &&
+#   python3 -m pip install -q --no-index --no-deps --no-compile --no-cache-dir --target /tmp/site ./*.whl) &&
+#   bash docs/results/session15-prepared/call-e.sh
 cd "$(dirname "$0")/../../.."
 mkdir -p "$OUT"
 export PYTHONUNBUFFERED=1
