@@ -12,7 +12,7 @@ import pytest
 from warpcell import driver
 from warpcell.checkpoint import load_checkpoint
 from warpcell.scene import scene_to_toml, validate_scene
-from warpcell.trajectory import open_trajectory
+from warpcell.trajectory import STRESS_FIELDS, open_trajectory
 
 SMALL = {
     "lattice": {"Lx": 48, "Ly": 48},
@@ -109,6 +109,10 @@ def test_a_run_without_stress_stores_the_rest_and_resumes(straight, tmp_path):
         np.testing.assert_allclose(lean_t.field(name, 3), stored[3], rtol=0, atol=1e-6, err_msg=name)
     with pytest.raises(KeyError, match="no field 'sigma_zz'"):
         lean_t.field("sigma_zz")
+    lean_ds, full_ds = lean_t.to_xarray(), full.to_xarray()
+    for name in STRESS_FIELDS:  # lazily rebuilt there, as field does
+        np.testing.assert_array_equal(lean_ds[name].values, lean_t.field(name, slice(None)), err_msg=name)
+        assert lean_ds[name].dtype == full_ds[name].dtype and lean_ds[name].dims == full_ds[name].dims
 
 
 def test_kill_minus_nine_and_resume_is_bit_exact(straight, tmp_path):

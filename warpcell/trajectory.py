@@ -456,21 +456,17 @@ class Trajectory:
         written with ``output.stress = false`` gives the stress too, rebuilt from what it holds."""
         if name in self.field_names:
             return self._read(name, frames)
-        if name in STRESS_FIELDS and self._holds_stress_sources():
-            return self._stress(name, frames)
+        zeta = self._stress_zeta()
+        if name in STRESS_FIELDS and zeta is not None:
+            return _rebuilt_stress(name, zeta, lambda n: self._read(n, frames))
         raise KeyError(f"no field {name!r}; fields are {list(self.field_names)}")
 
-    def _holds_stress_sources(self) -> bool:
+    def _stress_zeta(self):
+        """zeta in the store's dtype where the stress can be rebuilt from the store (else None)."""
         zeta = ((self.scene or {}).get("model") or {}).get("zeta")
-        return isinstance(zeta, (int, float)) and {"pressure", "Qxx", "Qxy"} <= set(self.field_names)
-
-    def _stress(self, name: str, frames) -> np.ndarray:
-        """sigma = -P I - zeta Q (MODEL.md section 2), in the store's dtype as ``kernels/tissue.py`` computes it."""
-        zeta = self.dtype.type(self.scene["model"]["zeta"])
-        if name == "sigma_xy":
-            return -zeta * self._read("Qxy", frames)
-        p, zq = self._read("pressure", frames), zeta * self._read("Qxx", frames)
-        return -p - zq if name == "sigma_xx" else -p + zq
+        if isinstance(zeta, bool) or not isinstance(zeta, (int, float)):
+            return None
+        return self.dtype.type(zeta) if {"pressure", "Qxx", "Qxy"} <= set(self.field_names) else None
 
     def cell(self, name: str, frames=slice(None)) -> np.ndarray:
         """Per-cell quantity ``name`` (without the ``cell_`` prefix) for the frames: (n, N)."""
@@ -505,7 +501,7 @@ class Trajectory:
 
         if len({a.shape[0] for a in self._arrays.values()}) == 1:
             ds = xr.open_zarr(self.path, consolidated=False)
-            return ds.isel(time=slice(0, self.n_frames))
+            return self._with_stress(ds.isel(time=slice(0, self.n_frames)))
         data = {}
         for name, a in self._arrays.items():
             if name == "time":
@@ -519,7 +515,23 @@ class Trajectory:
                   "x": ("x", np.arange(self.Lx, dtype=np.int32)),
                   "y": ("y", np.arange(self.Ly, dtype=np.int32)),
                   "cell": ("cell", np.arange(self.N, dtype=np.int32))}
-        return xr.Dataset(data, coords=coords, attrs=dict(self.attrs))
+        return self._with_stress(xr.Dataset(data, coords=coords, attrs=dict(self.attrs)))
+
+    def _with_stress(self, ds):
+        """``ds`` with the stress rebuilt (lazily, as ``field`` does) where the store left it out."""
+        zeta = self._stress_zeta()
+        if zeta is None:
+            return ds
+        return ds.assign({n: _rebuilt_stress(n, zeta, ds.__getitem__) for n in STRESS_FIELDS if n not in ds})
+
+
+def _rebuilt_stress(name: str, zeta, get):
+    """sigma = -P I - zeta Q (MODEL.md section 2) in the order ``kernels/tissue.py`` computes it, from ``get(field)``
+    (numpy or xarray); ``zeta`` in the store's dtype."""
+    if name == "sigma_xy":
+        return -zeta * get("Qxy")
+    p, zq = get("pressure"), zeta * get("Qxx")
+    return -p - zq if name == "sigma_xx" else -p + zq
 
 
 def open_trajectory(path: str | os.PathLike, *, verify: bool = False) -> Trajectory:
