@@ -8,7 +8,7 @@ fsync and the rest (checkpoint.py fsyncs every file and directory before it comm
     python scripts/output_cost.py                 # the paper scene: 400^2 lattice, 896 cells, patch 45
     python scripts/output_cost.py --codecs        # and the append with the frames' chunks left uncompressed
     python scripts/output_cost.py --no-stress     # a frame without sigma_xx/xy/yy (the scene key output.stress = false)
-    python scripts/output_cost.py --sustained 301 # a paper run's frames back to back: does the disk keep up?
+    python scripts/output_cost.py --sustained 301 # a paper run's 301 frames back to back: does the pace hold?
 
 ``--codecs`` times what the append would cost if the store's frames were not Zstd-compressed: the chunk files
 written raw, and raw with a CRC32C checksum (the integrity check Zstd's content checksum gives now). Neither is a
@@ -103,7 +103,7 @@ def main(argv=None):
             codecs = {label: 1e3 * statistics.median(ts) for label, ts in times.items()}
         sustained = []
         step = w.frames_complete
-        for k in range(args.sustained):  # a few seconds of appends outlast what the page cache takes without writeback
+        for k in range(args.sustained):  # a run's worth: what a run pays, which the bursts above do not show
             t = time.perf_counter()
             w.append(float(step + k), step + k, fields, cells)
             sustained.append(time.perf_counter() - t)

@@ -89,7 +89,7 @@ def test_clean_stop_and_resume_is_bit_exact(straight, tmp_path):
 def test_a_run_without_stress_stores_the_rest_and_resumes(straight, tmp_path):
     """``output.stress = false``: the store lacks sigma_*, holds the other fields as the full run does, and the
     full run's stress is -P I - zeta Q of its own pressure and Q (docs/FORMAT.md's rebuild), which the lean store's
-    ``field`` gives; a stop and resume of such a run continues it bit for bit."""
+    ``field`` and ``to_xarray`` give; a stop and resume of such a run continues it bit for bit."""
     ref, scene = straight
     lean = validate_scene({**{k: dict(v) for k, v in scene.items()}, "output": {**scene["output"], "stress": False}})
     store = str(tmp_path / "lean.zarr")
