@@ -48,6 +48,17 @@ def test_direct_chunk_files_are_byte_identical_to_zarrs(tmp_path, monkeypatch):
     np.testing.assert_array_equal(np.asarray(zarr.open_array(tmp_path / "direct.zarr" / "step")), 10 * np.arange(20))
 
 
+def test_the_commit_writes_the_root_metadata_zarr_writes(tmp_path):
+    """frames_complete goes into the root's zarr.json without zarr: the file is the one zarr's attrs write."""
+    w = TrajectoryWriter.create(tmp_path / "s.zarr", 12, 10, 5)
+    for frame in list(frames())[:2]:
+        w.append(*frame)
+    ours = (tmp_path / "s.zarr" / "zarr.json").read_bytes()
+    zarr.open_group(tmp_path / "s.zarr", mode="r+").attrs["frames_complete"] = 2
+    assert (tmp_path / "s.zarr" / "zarr.json").read_bytes() == ours
+    assert open_trajectory(tmp_path / "s.zarr").attrs["frames_complete"] == 2
+
+
 def test_arrays_in_other_codecs_are_written_through_zarr(tmp_path):
     g = zarr.open_group(tmp_path / "g.zarr", mode="w")
     zstd1 = zarr.codecs.ZstdCodec(level=1, checksum=True)

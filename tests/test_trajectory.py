@@ -325,21 +325,32 @@ def test_store_with_checkpoints_subdir(tmp_path):
 
 
 def test_arrays_grow_in_blocks_and_trim_to_the_complete_frames(tmp_path):
-    """Arrays grow GROW_FRAMES at a time (one metadata write per array per block): between trims the
-    fill frames past frames_complete are invisible to readers, and trim() / close() removes them."""
+    """Arrays grow GROW_FRAMES at first, then by as many frames as they hold (a metadata write per array
+    per doubling): between trims the fill frames past frames_complete are invisible to readers, and
+    trim() / close() removes them."""
     import zarr
 
+    g = TrajectoryWriter.GROW_FRAMES
     p = tmp_path / "s"
+
+    def lengths():
+        raw = zarr.open_group(p, mode="r")
+        return {raw[n].shape[0] for n in ("phi_sum", "cell_x", "time", "step")}
+
     w = make(p, 3)
-    raw = zarr.open_group(p, mode="r")
-    assert raw["phi_sum"].shape[0] == TrajectoryWriter.GROW_FRAMES and raw["cell_x"].shape[0] == TrajectoryWriter.GROW_FRAMES
+    assert lengths() == {g}
     assert len(open_trajectory(p, verify=True)) == 3
     w.trim()
-    assert all(zarr.open_group(p, mode="r")[n].shape[0] == 3 for n in ("phi_sum", "cell_x", "time", "step"))
+    assert lengths() == {3}
     w.append(*frame(3))  # grows again after a trim
+    assert lengths() == {3 + g}
+    for k in range(4, 3 + g + 1):
+        w.append(*frame(k))
+    assert lengths() == {2 * (3 + g)}  # frame 3 + g found the arrays full: they doubled
+    assert len(open_trajectory(p, verify=True)) == 4 + g
     w.close()
-    assert all(zarr.open_group(p, mode="r")[n].shape[0] == 4 for n in ("phi_sum", "cell_x", "time", "step"))
-    np.testing.assert_array_equal(open_trajectory(p, verify=True).step, [frame(k)[1] for k in range(4)])
+    assert lengths() == {4 + g}
+    np.testing.assert_array_equal(open_trajectory(p, verify=True).step, [frame(k)[1] for k in range(4 + g)])
 
 
 def test_io_modules_do_not_import_warp():

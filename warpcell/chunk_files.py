@@ -35,6 +35,20 @@ def writable_directly(array) -> bool:
         return False
 
 
+def replace_file(path: str, data: bytes) -> None:
+    """Write ``data`` to a temporary name beside ``path`` and rename it there, as zarr's ``LocalStore``
+    does: a reader sees the old file or the new one, never part of it."""
+    tmp = f"{path}.{uuid.uuid4().hex}.partial"
+    try:
+        with open(tmp, "wb") as f:
+            f.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise
+
+
 class FrameChunks:
     """Writes frame i of a set of arrays (``writable_directly``) under the store at ``root``."""
 
@@ -69,15 +83,7 @@ class FrameChunks:
         encoded = self._codec.encode(data.reshape(-1))
         path = self.chunk_path(name, i)
         os.makedirs(os.path.dirname(path), exist_ok=True)
-        tmp = f"{path}.{uuid.uuid4().hex}.partial"  # as zarr's atomic write: a reader sees all or nothing
-        try:
-            with open(tmp, "wb") as f:
-                f.write(encoded)
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.remove(tmp)
-            raise
+        replace_file(path, encoded)
 
     def close(self) -> None:
         if self._pool is not None:

@@ -18,7 +18,7 @@ store as one dataset with dims ``time, y, x, cell``.
 
 Crash safety: each append writes the frame's chunk of every time-dimensioned array (each file is
 written to a temporary name and renamed, by ``warpcell.chunk_files`` or, for other codecs, by zarr;
-the arrays grow ``GROW_FRAMES`` frames at a time), and only then sets ``frames_complete``. Frames at
+the arrays grow ``GROW_FRAMES`` frames at first, then double), and only then sets ``frames_complete``. Frames at
 index >= ``frames_complete`` are incomplete (NaN fill): readers ignore them;
 :meth:`TrajectoryWriter.trim` (called at every flush of the outputs and at the end of a run) and
 :meth:`TrajectoryWriter.open` remove them.
@@ -29,6 +29,7 @@ This module does not import Warp: it works on numpy arrays and plain dicts.
 from __future__ import annotations
 
 import asyncio
+import json
 import math
 import os
 import shutil
@@ -39,7 +40,7 @@ from typing import Any, Iterable
 import numpy as np
 
 from . import __version__
-from .chunk_files import FrameChunks, writable_directly
+from .chunk_files import FrameChunks, replace_file, writable_directly
 from .errors import StoreError
 
 __all__ = [
@@ -205,12 +206,12 @@ def wait_for_discards() -> None:
 class TrajectoryWriter:
     """Appends frames to a trajectory store. Use :meth:`create` or :meth:`open`."""
 
-    GROW_FRAMES = 16  # arrays grow by this many frames at once: one metadata write per array per 16 frames
+    GROW_FRAMES = 16  # arrays grow by at least this many frames at once, and by as many as they hold: a run of
+    # n frames rewrites each array's metadata about log2(n / 16) times (a resize of a paper frame's 21 arrays
+    # costs zarr ~10 ms)
 
-    def __init__(self, path: str, group, attrs: dict, arrays: dict, fsync: bool):
+    def __init__(self, path: str, attrs: dict, arrays: dict, fsync: bool):
         self.path = path
-        self._g = group
-        self._attrs = attrs
         self._arrays = arrays
         self._fsync = fsync
         self.Lx, self.Ly, self.N = int(attrs["Lx"]), int(attrs["Ly"]), int(attrs["N"])
@@ -221,6 +222,8 @@ class TrajectoryWriter:
         self._capacity = int(arrays["step"].shape[0])  # frames the arrays are grown to (>= frames_complete)
         self._last_step = int(arrays["step"][self._fc - 1]) if self._fc else None
         self._closed = False
+        with open(os.path.join(path, "zarr.json"), "rb") as f:
+            self._root = json.load(f)  # the root's metadata as zarr wrote it, for _commit
         direct = {name: a for name, a in arrays.items() if writable_directly(a)}
         self._chunks = FrameChunks(path, direct) if direct else None
 
@@ -295,7 +298,7 @@ class TrajectoryWriter:
                                dimension_names=[name], **common)
             a[:] = np.arange(n, dtype=np.int32)
         g.attrs.update(root_attrs)  # root attributes last: a store without them is not warpcell's
-        return cls(p, g, root_attrs, arrays, fsync)
+        return cls(p, root_attrs, arrays, fsync)
 
     @classmethod
     def open(cls, path: str | os.PathLike, *, truncate_after_step: int | None = None,
@@ -318,7 +321,7 @@ class TrajectoryWriter:
                 g.attrs["frames_complete"] = fc  # shrink the commit mark before the data
                 attrs["frames_complete"] = fc
         sync(_resize_all([a for a in arrays.values() if a.shape[0] > fc], fc))
-        return cls(p, g, attrs, arrays, fsync)
+        return cls(p, attrs, arrays, fsync)
 
     # ------------------------------------------------------------------ writing
     @property
@@ -368,8 +371,9 @@ class TrajectoryWriter:
         data["step"] = np.array(step, dtype=np.int64)
         i = self._fc
         if i >= self._capacity:
-            sync(_resize_all(list(self._arrays.values()), i + self.GROW_FRAMES))
-            self._capacity = i + self.GROW_FRAMES
+            grown = i + max(self.GROW_FRAMES, i)
+            sync(_resize_all(list(self._arrays.values()), grown))
+            self._capacity = grown
         direct = self._chunks.dtypes if self._chunks else {}
         if direct:
             self._chunks.write(i, {name: v for name, v in data.items() if name in direct})
@@ -383,13 +387,18 @@ class TrajectoryWriter:
                     _fsync(os.path.join(base, "zarr.json"))
                     _fsync(os.path.join(base, "c", str(i), *(["0"] * (a.ndim - 1))))
                     _fsync(os.path.join(base, "c", str(i)))
-        self._g.attrs["frames_complete"] = i + 1  # commit
+        self._commit(i + 1)
         if self._fsync:
             _fsync(os.path.join(self.path, "zarr.json"))
         self._fc = i + 1
-        self._attrs["frames_complete"] = i + 1
         self._last_step = step
         return i
+
+    def _commit(self, frames: int) -> None:
+        """Set ``frames_complete`` in the root's ``zarr.json``: the file zarr's ``attrs`` would write, written
+        and renamed here without zarr's coroutine (0.5 ms of a paper frame's writer time on a 2-core machine)."""
+        self._root["attributes"]["frames_complete"] = frames
+        replace_file(os.path.join(self.path, "zarr.json"), json.dumps(self._root, indent=2).encode())
 
     def trim(self) -> None:
         """Shrink the arrays to the complete frames (they grow ``GROW_FRAMES`` at a time): a store left
