@@ -314,7 +314,7 @@ def test_store_with_checkpoints_subdir(tmp_path):
     from warpcell.checkpoint import load_checkpoint, save_checkpoint
 
     p = tmp_path / "s"
-    make(p, 2).close()  # closing trims the arrays to the complete frames (they grow 16 at a time)
+    make(p, 2).close()  # closing trims the arrays to the complete frames (they grow ahead of them)
     save_checkpoint(p / "checkpoints", {"a": np.arange(3)}, {"step": 5})
     t = open_trajectory(p, verify=True)
     assert t.n_frames == 2
