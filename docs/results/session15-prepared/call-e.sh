@@ -40,6 +40,15 @@ with tempfile.TemporaryDirectory(dir=sys.argv[1]) as d:
             t = time.perf_counter()
             for r in range(40): list(pool.map(put, range(9 * r, 9 * r + 9)))
             print(f"{sys.argv[1]}: nine 640 kB files written{' and renamed' * rename}, {threads:2d} threads: {(time.perf_counter() - t) / 40 * 1e3:.2f} ms a frame")
+    small = buf[:3584]  # a per-cell series of 896 float32: what a file costs apart from its bytes
+    for threads in (1, 8):
+        def put_small(k):
+            os.makedirs(f"{d}/s{threads}/{k}", exist_ok=True); p = f"{d}/s{threads}/{k}/0"
+            open(p + ".t", "wb").write(small); os.replace(p + ".t", p)
+        with ThreadPoolExecutor(threads) as pool:
+            t = time.perf_counter()
+            for r in range(40): list(pool.map(put_small, range(21 * r, 21 * r + 21)))
+            print(f"{sys.argv[1]}: 21 3.5 kB files, each in a new directory, written and renamed, {threads:2d} threads: {(time.perf_counter() - t) / 40 * 1e3:.2f} ms a frame")
 PY
   done; } 2>&1 | tee "$OUT/output_cost.log"
 date -u
