@@ -66,6 +66,7 @@ def test_preset_values():
     assert p["model"] == dict(R=8.0, **{"lambda": 4.0}, gamma=0.05, mu=10.0, kappa=0.2, xi=1.0,
                               zeta=0.01, K=2e-5, J=4e-3)
     assert p["run"]["t_relax"] == 200.0 and p["run"]["t_run"] == 15000.0
+    assert not p["output"]["stress"] and b["output"]["stress"]  # the paper run's frames leave sigma out (rebuilt on reading)
 
 
 def test_presets_document_departures():

@@ -15,12 +15,12 @@ export PYTHONUNBUFFERED=1
 in_tree() { (cd .gpu/final && PYTHONPATH=/tmp/site:$PWD "$@"); }
 paper() { echo "== paper TMPDIR=${TMPDIR:-/tmp} $*"; in_tree timeout 60 python scripts/run_timing.py paper --device cuda "$@" 2>&1 | grep -v "^Module\|^Warp\|^   "; }
 RKL2="--set numerics.integrator=rkl2 --set numerics.stages=5 --set numerics.dt=2"
-LEAN="--set output.stress=false"
+LEAN="--set output.stress=false"; FULL="--set output.stress=true"  # explicit: the preset's default is lean since session 16
 { nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv; nproc; df -hT /tmp /dev/shm
   grep -H . /proc/sys/vm/dirty_* /sys/fs/cgroup/memory.max 2>/dev/null; } | tee "$OUT/gpu.txt"
 date -u
 [ -e /tmp/site/.compiled ] || { python3 -m compileall -q /tmp/site >/dev/null 2>&1; touch /tmp/site/.compiled; }
-{ paper; paper $RKL2 $LEAN; paper $RKL2; paper $RKL2 $LEAN; TMPDIR=/dev/shm paper $RKL2; TMPDIR=/dev/shm paper $RKL2 $LEAN; } > "$OUT/run_timing.log"  # the first two compile
+{ paper $FULL; paper $RKL2 $LEAN; paper $RKL2 $FULL; paper $RKL2 $LEAN; TMPDIR=/dev/shm paper $RKL2 $FULL; TMPDIR=/dev/shm paper $RKL2 $LEAN; paper $LEAN; } > "$OUT/run_timing.log"  # the first two compile
 grep -E "^== |imports|frames handed|stepping|writer busy: append" "$OUT/run_timing.log"
 date -u
 { for d in /tmp /dev/shm; do echo "== TMPDIR=$d"; TMPDIR=$d in_tree timeout 40 python scripts/output_cost.py --repeat 10 --codecs 2>&1 | tail -2
