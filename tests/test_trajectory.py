@@ -351,6 +351,8 @@ def test_arrays_grow_in_blocks_and_trim_to_the_complete_frames(tmp_path):
     w.close()
     assert lengths() == {4 + g}
     np.testing.assert_array_equal(open_trajectory(p, verify=True).step, [frame(k)[1] for k in range(4 + g)])
+    with pytest.raises(ValueError, match="frames must be an int >= 0"):
+        TrajectoryWriter.create(tmp_path / "bad", LX, LY, N, frames=-1)
 
 
 def test_io_modules_do_not_import_warp():

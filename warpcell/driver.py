@@ -32,6 +32,12 @@ def steps_of(scene: dict, time_units: float, what: str) -> int:
     return n
 
 
+def frames_in_run(scene: dict) -> int:
+    """The frames a new run of the scene stores: at t = 0 and every ``output.frame_every`` up to ``run.t_run``."""
+    every = steps_of(scene, scene["output"]["frame_every"], "output.frame_every")
+    return steps_of(scene, scene["run"]["t_run"], "run.t_run") // every + 1
+
+
 def build_simulation(scene: dict, device: str | None = None) -> Simulation:
     """Seed the scene's cells and relax them passively for ``t_relax``; the clock then starts at 0."""
     cells = scene["cells"]
@@ -54,7 +60,7 @@ def attach_outputs(sim: Simulation, scene: dict, frames: TrajectoryOutput, store
 
 def start(scene: dict, store: str, *, device: str | None = None, overwrite: bool = False, progress: bool = False) -> Simulation:
     """A new run: relaxed cells, frame 0 and checkpoint 0 written to ``store``, callbacks attached."""
-    steps_of(scene, scene["run"]["t_run"], "run.t_run")
+    n_frames = frames_in_run(scene)
     if os.path.exists(store) and (not os.path.isdir(store) or os.listdir(store)) and not overwrite:
         raise StoreError(f"{store}: exists; use 'warpcell resume {store}' to continue it, or --overwrite to replace it")
     start_writer()  # its processes start up while the cells are seeded and relaxed
@@ -62,11 +68,11 @@ def start(scene: dict, store: str, *, device: str | None = None, overwrite: bool
     # the writer's child creates the store (this process never imports zarr) and stores frame 0
     frames = TrajectoryOutput.create(store, sim.state.Lx, sim.state.Ly, sim.n_cells, {"scene": scene},
                                      dtype=scene["numerics"]["precision"], fields=trajectory_fields(scene),
-                                     overwrite=overwrite)
+                                     overwrite=overwrite, frames=n_frames)  # no resize while it runs
     first = Checkpointer(os.path.join(store, "checkpoints"), scene, follows=store)
     frames(sim)
-    first(sim)  # stored after frame 0, on the other lane while frame 0's store is trimmed
-    frames.flush()  # a store that cannot be made or written fails here, with its own error
+    first(sim)  # stored after frame 0, on the other lane
+    frames.wait()  # a store that cannot be made or written fails here, with its own error
     first.flush()  # a run killed from here on resumes
     attach_outputs(sim, scene, frames, store, progress)
     return sim

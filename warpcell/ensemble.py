@@ -65,6 +65,10 @@ class EachReplica:
             if hasattr(callback, "flush"):
                 callback.flush()
 
+    def wait(self) -> None:
+        for callback in self.callbacks:
+            callback.wait()
+
 
 OWN = ("zeta", "K", "J", "gamma")  # coefficients a replica may have of its own (``Simulation.batch``)
 
@@ -82,7 +86,7 @@ def start_batch(scenes: list[dict], stores: list[str], *, device: str | None = N
     """New runs that differ only in their seed and in zeta, K, J, gamma (``batch_key``), relaxed and stepped
     as one batch; each writes frame 0 and checkpoint 0 into its own store, then its frames and checkpoints
     on the scene's intervals."""
-    from warpcell.driver import params_from_scene, steps_of
+    from warpcell.driver import frames_in_run, params_from_scene, steps_of
     from warpcell.simulation import Simulation
 
     first = scenes[0]
@@ -102,14 +106,15 @@ def start_batch(scenes: list[dict], stores: list[str], *, device: str | None = N
     views = [ReplicaView(batch, b) for b in range(len(scenes))]
     # the writer's child creates the stores (this process never imports zarr)
     frames = EachReplica([TrajectoryOutput.create(store, lattice["Lx"], lattice["Ly"], cells["N"], {"scene": s},
-                                                  dtype=s["numerics"]["precision"], fields=trajectory_fields(s))
+                                                  dtype=s["numerics"]["precision"], fields=trajectory_fields(s),
+                                                  frames=frames_in_run(s))
                           for s, store in zip(scenes, stores)],
                          views)
     checkpoints = EachReplica([Checkpointer(os.path.join(store, "checkpoints"), s, follows=store)
                                for s, store in zip(scenes, stores)], views)
     frames(batch)
     checkpoints(batch)  # after frame 0 of every store: the writer stores requests in order
-    frames.flush()  # a store that cannot be made or written fails here, with its own error
+    frames.wait()  # a store that cannot be made or written fails here, with its own error
     checkpoints.flush()
     batch.add_callback(frames, steps_of(first, first["output"]["frame_every"], "output.frame_every"))
     batch.add_callback(checkpoints, steps_of(first, first["output"]["checkpoint_every"], "output.checkpoint_every"))

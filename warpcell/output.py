@@ -166,10 +166,11 @@ class TrajectoryOutput:
 
     @classmethod
     def create(cls, path: str, Lx: int, Ly: int, N: int, attrs: dict, *, dtype: str, fields=FIELD_NAMES,
-               overwrite: bool = False, background: bool = True) -> "TrajectoryOutput":
-        """A new store (``TrajectoryWriter.create``) of the tissue ``fields``, made by the writer's child
-        process with ``background``, where it stays; a failure is raised at the next request or ``flush``."""
-        kwargs = {"dtype": dtype, "overwrite": overwrite, "field_names": list(fields)}
+               overwrite: bool = False, frames: int = 0, background: bool = True) -> "TrajectoryOutput":
+        """A new store (``TrajectoryWriter.create``) of the tissue ``fields`` with room for ``frames``, made by
+        the writer's child process with ``background``, where it stays; a failure is raised at the next request,
+        ``wait`` or ``flush``."""
+        kwargs = {"dtype": dtype, "overwrite": overwrite, "field_names": list(fields), "frames": frames}
         if not background:
             return cls(TrajectoryWriter.create(path, Lx, Ly, N, attrs, **kwargs), background=False)
         out = cls(None)
@@ -189,9 +190,13 @@ class TrajectoryOutput:
             self._requests.submit("append", self.path, sim.time, sim.step_count, fields,
                                   output.then(lambda o: o["cells"], 0))
 
+    def wait(self) -> None:
+        """Wait until every frame handed over is in the store (re-raising a failed write)."""
+        if self._requests is not None:
+            self._requests.wait()
+
     def flush(self) -> None:
-        """Wait until every frame handed over is in the store (re-raising a failed write), and trim the
-        store's arrays to its frames (``TrajectoryWriter.trim``)."""
+        """``wait``, and trim the store's arrays to its frames (``TrajectoryWriter.trim``)."""
         if self._requests is None:
             self.writer.trim()
         else:

@@ -232,10 +232,11 @@ class TrajectoryWriter:
     def create(cls, path: str | os.PathLike, Lx: int, Ly: int, N: int, attrs: dict | None = None, *,
                dtype: Any = "float32", field_names: Iterable[str] = FIELD_NAMES,
                cell_names: Iterable[str] = CELL_NAMES, overwrite: bool = False,
-               fsync: bool = False) -> "TrajectoryWriter":
+               fsync: bool = False, frames: int = 0) -> "TrajectoryWriter":
         """Create a new store at ``path`` (must not exist or be an empty directory, unless
         ``overwrite``). ``attrs`` (JSON-serialisable; normally ``{"scene": scene}``) go into the
-        root attributes. ``fsync=True`` fsyncs each frame's files before committing it."""
+        root attributes. ``fsync=True`` fsyncs each frame's files before committing it. ``frames``: room
+        made at once (a run's frame count: its arrays are then never resized while it runs)."""
         import zarr
         from zarr.codecs import ZstdCodec
         from zarr.storage import LocalStore
@@ -244,6 +245,9 @@ class TrajectoryWriter:
         for v, n in ((Lx, "Lx"), (Ly, "Ly"), (N, "N")):
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
                 raise ValueError(f"{n} must be a positive int, got {v!r}")
+        if isinstance(frames, bool) or not isinstance(frames, (int, np.integer)) or frames < 0:
+            raise ValueError(f"frames must be an int >= 0, got {frames!r}")
+        frames = int(frames)
         dt = np.dtype(dtype)
         if dt.kind != "f":
             raise ValueError(f"trajectory dtype must be a float type, got {dt}")
@@ -279,18 +283,18 @@ class TrajectoryWriter:
                       config={"write_empty_chunks": True})
         arrays = {}
         co = {"coordinates": "step"}
-        arrays["time"] = g.create_array("time", shape=(0,), chunks=(1,), dtype="float64",
+        arrays["time"] = g.create_array("time", shape=(frames,), chunks=(1,), dtype="float64",
                                         fill_value=float("nan"), dimension_names=["time"],
                                         attributes={"long_name": "simulation time (time units)"}, **common)
-        arrays["step"] = g.create_array("step", shape=(0,), chunks=(1,), dtype="int64", fill_value=-1,
+        arrays["step"] = g.create_array("step", shape=(frames,), chunks=(1,), dtype="int64", fill_value=-1,
                                         dimension_names=["time"],
                                         attributes={"long_name": "integration step"}, **common)
         for f in field_names:
-            arrays[f] = g.create_array(f, shape=(0, Ly, Lx), chunks=(1, Ly, Lx), dtype=dt,
+            arrays[f] = g.create_array(f, shape=(frames, Ly, Lx), chunks=(1, Ly, Lx), dtype=dt,
                                        fill_value=float("nan"), dimension_names=["time", "y", "x"],
                                        attributes=co, **common)
         for c in cell_names:
-            arrays[CELL_PREFIX + c] = g.create_array(CELL_PREFIX + c, shape=(0, N), chunks=(1, N), dtype=dt,
+            arrays[CELL_PREFIX + c] = g.create_array(CELL_PREFIX + c, shape=(frames, N), chunks=(1, N), dtype=dt,
                                                      fill_value=float("nan"), dimension_names=["time", "cell"],
                                                      attributes=co, **common)
         for name, n in (("x", Lx), ("y", Ly), ("cell", N)):
