@@ -81,8 +81,9 @@ def main(argv=None):
     arrays = {"phi": np.repeat(disc[None], args.cells, axis=0), "origin": np.zeros((args.cells, 3), np.int32),
               "theta": rng.random(args.cells, dtype=np.float32)}
     with tempfile.TemporaryDirectory(dir=os.environ.get("TMPDIR")) as d:
-        w = TrajectoryWriter.create(os.path.join(d, "t.zarr"), args.L, args.L, args.cells,
-                                    field_names=names, cell_names=CELL_SERIES)
+        frames = len(args.concurrency) * args.repeat + 3 * args.repeat * args.codecs + args.sustained
+        w = TrajectoryWriter.create(os.path.join(d, "t.zarr"), args.L, args.L, args.cells, field_names=names,
+                                    cell_names=CELL_SERIES, frames=frames)  # room for them all, as a run's store has
         frame = {}
         for n, c in enumerate(args.concurrency):
             with zarr.config.set({"async.concurrency": c}):
