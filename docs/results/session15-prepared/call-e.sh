@@ -20,7 +20,7 @@ LEAN="--set output.stress=false"; FULL="--set output.stress=true"  # explicit: t
   grep -H . /proc/sys/vm/dirty_* /sys/fs/cgroup/memory.max 2>/dev/null; } | tee "$OUT/gpu.txt"
 date -u
 [ -e /tmp/site/.compiled ] || { python3 -m compileall -q /tmp/site >/dev/null 2>&1; touch /tmp/site/.compiled; }
-{ paper $FULL; paper $RKL2 $LEAN; paper $RKL2 $FULL; paper $RKL2 $LEAN; TMPDIR=/dev/shm paper $RKL2 $FULL; TMPDIR=/dev/shm paper $RKL2 $LEAN; paper $LEAN; } > "$OUT/run_timing.log"  # the first two compile
+{ paper $RKL2 $LEAN; paper $RKL2 $LEAN; paper $RKL2 $FULL; paper $LEAN; paper $LEAN; TMPDIR=/dev/shm paper $RKL2 $LEAN; TMPDIR=/dev/shm paper $RKL2 $FULL; paper $FULL; } > "$OUT/run_timing.log"  # the first RKL2 and the first Heun run compile
 grep -E "^== |imports|frames handed|stepping|writer busy: append" "$OUT/run_timing.log"
 date -u
 { for d in /tmp /dev/shm; do echo "== TMPDIR=$d"; TMPDIR=$d in_tree timeout 40 python scripts/output_cost.py --repeat 10 --codecs 2>&1 | tail -2
