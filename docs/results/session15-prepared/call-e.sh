@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Session 15, call E, on main (.gpu/final: git archive HEAD warpcell kernels tests scripts pyproject.toml, kernels/
+# Call E (written in session 15, not yet run; session 16 put the lean RKL2 run first and added the small-file probe),
+# on main (.gpu/final: git archive HEAD warpcell kernels tests scripts pyproject.toml, kernels/
 # copied to warpcell/kernels), most important first (a call cut short still returns its files): the paper run with
-# Heun and with RKL2-5 at dt = 2, with and without the stress fields (output.stress), in /tmp and in /dev/shm; the
+# RKL2-5 at dt = 2 and with Heun, with and without the stress fields (output.stress), in /tmp and in /dev/shm; the
 # writer's costs on /tmp and /dev/shm; the whole CUDA test set; bench.py's rows at the defaults (bands, 128 lanes);
 # the paper scene's speed vs accuracy (~400 s in all).
 #   bash docs/results/session15-prepared/call-e.sh        (eight files under $OUT: the tool returns about eight)
