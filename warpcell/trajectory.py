@@ -18,7 +18,8 @@ store as one dataset with dims ``time, y, x, cell``.
 
 Crash safety: each append writes the frame's chunk of every time-dimensioned array (each file is
 written to a temporary name and renamed, by ``warpcell.chunk_files`` or, for other codecs, by zarr;
-the arrays grow ``GROW_FRAMES`` frames at first, then double), and only then sets ``frames_complete``. Frames at
+a new run's arrays have room for its frames, and past it grow ``GROW_FRAMES`` frames at first, then double), and
+only then sets ``frames_complete``. Frames at
 index >= ``frames_complete`` are incomplete (NaN fill): readers ignore them;
 :meth:`TrajectoryWriter.trim` (called at every flush of the outputs and at the end of a run) and
 :meth:`TrajectoryWriter.open` remove them.
