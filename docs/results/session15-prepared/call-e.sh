@@ -20,7 +20,7 @@ LEAN="--set output.stress=false"; FULL="--set output.stress=true"  # explicit: t
 { nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv; nproc; df -hT /tmp /dev/shm
   grep -H . /proc/sys/vm/dirty_* /sys/fs/cgroup/memory.max 2>/dev/null; } | tee "$OUT/gpu.txt"
 date -u
-[ -e /tmp/site/.compiled ] || { python3 -m compileall -q /tmp/site >/dev/null 2>&1; touch /tmp/site/.compiled; }
+. scripts/gpu_common.sh  # byte-compiles the staged packages once; CUDA_TESTS
 { paper $RKL2 $LEAN; paper $RKL2 $LEAN; paper $RKL2 $FULL; paper $LEAN; paper $LEAN; TMPDIR=/dev/shm paper $RKL2 $LEAN; TMPDIR=/dev/shm paper $RKL2 $FULL; paper $FULL; } > "$OUT/run_timing.log"  # the first RKL2 and the first Heun run compile
 grep -E "^== |imports|frames handed|stepping|writer busy: append" "$OUT/run_timing.log"
 date -u
@@ -53,9 +53,8 @@ with tempfile.TemporaryDirectory(dir=sys.argv[1]) as d:
 PY
   done; } 2>&1 | tee "$OUT/output_cost.log"
 date -u
-in_tree env WARPCELL_TEST_DEVICE=cuda timeout 200 python3 -m pytest -q -p no:cacheprovider tests/test_reference.py \
-  tests/test_physics.py tests/test_stability.py tests/test_batch.py tests/test_determinism.py tests/test_fused_sums.py \
-  tests/test_transfer.py > "$OUT/cuda_tests.log" 2>&1
+in_tree env WARPCELL_TEST_DEVICE=cuda timeout 200 python3 -m pytest -q -p no:cacheprovider $CUDA_TESTS \
+  > "$OUT/cuda_tests.log" 2>&1
 echo "CUDA tests: $(tail -1 "$OUT/cuda_tests.log")"; grep -E "^(FAILED|ERROR)" "$OUT/cuda_tests.log" | head
 date -u
 { in_tree timeout 90 python scripts/bench.py --device cuda --sync-every 250 --cells 896 14336 114688 --steps 2000 --max-seconds 3
