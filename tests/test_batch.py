@@ -89,9 +89,9 @@ def test_batched_runs_write_the_same_stores_as_runs_alone(tmp_path):
     scenes = [small_scene(seed=s) for s in (1, 2, 3)]
     stores = [str(tmp_path / f"b{s}.zarr") for s in (1, 2, 3)]
     batch = start_batch(scenes, stores)
-    import zarr
+    from test_trajectory import array_lengths
 
-    assert {zarr.open_group(s, mode="r")["phi_sum"].shape[0] for s in stores} == {11}  # room for t = 0, 2, ..., 20
+    assert set().union(*map(array_lengths, stores)) == {11}  # room for t = 0, 2, ..., 20
     assert driver.run_to_end(batch, scenes[0])
     for scene, store in zip(scenes, stores):
         alone = str(tmp_path / f"alone{scene['run']['seed']}.zarr")

@@ -118,22 +118,18 @@ def test_a_run_without_stress_stores_the_rest_and_resumes(straight, tmp_path):
 def test_a_new_store_has_room_for_its_run_from_the_start(tmp_path):
     """driver.start makes the arrays as long as the run's frames (0, 2, ..., 20: eleven), so the writer never
     resizes them while it runs; readers see only the complete frames, and a run that stops early is trimmed."""
-    import zarr
-
-    def lengths(store):
-        raw = zarr.open_group(store, mode="r")
-        return {raw[n].shape[0] for n in ("phi_sum", "cell_x", "time", "step")}
+    from test_trajectory import array_lengths
 
     scene, store = small_scene(), str(tmp_path / "run.zarr")
     sim = driver.start(scene, store)
-    assert lengths(store) == {11} and len(open_trajectory(store)) == 1
+    assert array_lengths(store) == {11} and len(open_trajectory(store)) == 1
     assert driver.run_to_end(sim, scene)
-    assert lengths(store) == {11} and len(open_trajectory(store, verify=True)) == 11
+    assert array_lengths(store) == {11} and len(open_trajectory(store, verify=True)) == 11
     stopped = str(tmp_path / "stopped.zarr")
     sim = driver.start(scene, stopped)
     assert not sim.run(200, stop=lambda: sim.step_count >= 60)
     driver.write_checkpoints(sim)
-    assert lengths(stopped) == {len(open_trajectory(stopped))} == {4}  # frames at t = 0, 2, 4, 6
+    assert array_lengths(stopped) == {len(open_trajectory(stopped))} == {4}  # frames at t = 0, 2, 4, 6
 
 
 def test_kill_minus_nine_and_resume_is_bit_exact(straight, tmp_path):

@@ -19,6 +19,14 @@ from warpcell.errors import StoreError
 from warpcell.trajectory import TrajectoryWriter, open_trajectory
 
 
+def array_lengths(store):
+    """The time lengths of a store's arrays as zarr sees them (fill frames included), as a set."""
+    import zarr
+
+    raw = zarr.open_group(store, mode="r")
+    return {raw[n].shape[0] for n in ("phi_sum", "cell_x", "time", "step")}
+
+
 def make(path, n, **kw):
     w = TrajectoryWriter.create(path, LX, LY, N, {"scene": {"model": {"zeta": 0.02}}, "note": "x"}, **kw)
     for k in range(n):
@@ -328,28 +336,21 @@ def test_arrays_grow_in_blocks_and_trim_to_the_complete_frames(tmp_path):
     """Arrays grow GROW_FRAMES at first, then by as many frames as they hold (a metadata write per array
     per doubling): between trims the fill frames past frames_complete are invisible to readers, and
     trim() / close() removes them."""
-    import zarr
-
     g = TrajectoryWriter.GROW_FRAMES
     p = tmp_path / "s"
-
-    def lengths():
-        raw = zarr.open_group(p, mode="r")
-        return {raw[n].shape[0] for n in ("phi_sum", "cell_x", "time", "step")}
-
     w = make(p, 3)
-    assert lengths() == {g}
+    assert array_lengths(p) == {g}
     assert len(open_trajectory(p, verify=True)) == 3
     w.trim()
-    assert lengths() == {3}
+    assert array_lengths(p) == {3}
     w.append(*frame(3))  # grows again after a trim
-    assert lengths() == {3 + g}
+    assert array_lengths(p) == {3 + g}
     for k in range(4, 3 + g + 1):
         w.append(*frame(k))
-    assert lengths() == {2 * (3 + g)}  # frame 3 + g found the arrays full: they doubled
+    assert array_lengths(p) == {2 * (3 + g)}  # frame 3 + g found the arrays full: they doubled
     assert len(open_trajectory(p, verify=True)) == 4 + g
     w.close()
-    assert lengths() == {4 + g}
+    assert array_lengths(p) == {4 + g}
     np.testing.assert_array_equal(open_trajectory(p, verify=True).step, [frame(k)[1] for k in range(4 + g)])
     with pytest.raises(ValueError, match="frames must be an int >= 0"):
         TrajectoryWriter.create(tmp_path / "bad", LX, LY, N, frames=-1)

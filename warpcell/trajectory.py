@@ -406,8 +406,8 @@ class TrajectoryWriter:
         replace_file(os.path.join(self.path, "zarr.json"), json.dumps(self._root, indent=2).encode())
 
     def trim(self) -> None:
-        """Shrink the arrays to the complete frames (they grow ahead of them, ``GROW_FRAMES`` and more at a time): a store left
-        between trims holds fill frames past ``frames_complete``, which readers ignore."""
+        """Shrink the arrays to the complete frames (they have room ahead of them): a store left between trims
+        holds fill frames past ``frames_complete``, which readers ignore."""
         if self._capacity > self._fc:
             sync(_resize_all(list(self._arrays.values()), self._fc))
             self._capacity = self._fc
