@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Call E (written in session 15, not yet run; session 16 put the lean RKL2 run first and added the small-file probe),
+# Call E (written in session 15, not yet run; session 16 put the lean RKL2 run first and added the small-file probe;
+# session 17 added a lean RKL2 run with --profile-start, last of the paper runs: where the 1.35 s start goes),
 # on main (.gpu/final: git archive HEAD warpcell kernels tests scripts pyproject.toml, kernels/
 # copied to warpcell/kernels), most important first (a call cut short still returns its files): the paper run with
 # RKL2-5 at dt = 2 and with Heun, with and without the stress fields (output.stress), in /tmp and in /dev/shm; the
@@ -23,6 +24,7 @@ date -u
 . scripts/gpu_common.sh  # byte-compiles the staged packages once; CUDA_TESTS
 { paper $RKL2 $LEAN; paper $RKL2 $LEAN; paper $RKL2 $FULL; paper $LEAN; paper $LEAN; TMPDIR=/dev/shm paper $RKL2 $LEAN; TMPDIR=/dev/shm paper $RKL2 $FULL; paper $FULL; } > "$OUT/run_timing.log"  # the first RKL2 and the first Heun run compile
 grep -E "^== |imports|frames handed|stepping|writer busy: append" "$OUT/run_timing.log"
+in_tree timeout 60 python scripts/run_timing.py paper --device cuda $RKL2 $LEAN --profile-start 2>&1 | grep -v "^Module" >> "$OUT/run_timing.log"
 date -u
 { for d in /tmp /dev/shm; do echo "== TMPDIR=$d"; TMPDIR=$d in_tree timeout 40 python scripts/output_cost.py --repeat 10 --codecs 2>&1 | tail -2
     for lean in "" --no-stress; do TMPDIR=$d in_tree timeout 40 python scripts/output_cost.py --repeat 3 --sustained 301 $lean 2>&1 | tail -2; done; done
