@@ -6,7 +6,9 @@ Warp's NVRTC writes their PTX and the CUDA toolkit's ``ptxas`` assembles it.
 
 ``--memory-order`` disassembles the kernels (``nvdisasm`` on PATH: the CUDA toolkit, or the ``nvidia-cuda-nvdisasm``
 wheel) and prints, per loop of the machine code, its global loads (L), stores (S) and reductions (R) in issue order:
-how many loads a warp has in flight before it waits (the latency-bound kernels of session 8's Nsight profile).
+how many loads a warp has in flight before it waits (the latency-bound kernels of session 8's Nsight profile). It
+also prints each loop's instructions by kind and, for a loop over patch nodes, the nodes a lane takes per iteration
+(its counter's step over the lanes): instructions per node, a static count of what bounds a kernel's issue rate.
 
 Registers decide how many blocks an SM holds (docs/BENCHMARKS.md, session 9: these counts equal Nsight Compute's
 on the H100), so a kernel change's register cost can be checked before a GPU call. A ptxas older than Warp's NVRTC
@@ -49,8 +51,30 @@ def usage(kernel, ptxas: str, where: Path, cubin: Path | None = None) -> tuple[i
     return int(re.search(r"Used (\d+) registers", out.stderr)[1]), int(re.search(r"(\d+) bytes spill stores", out.stderr)[1])
 
 
-def memory_order(cubin: Path) -> list[str]:
-    """Per loop of the machine code (a branch back to an earlier label), its LDG / STG / RED as L / S / R."""
+KINDS = {"float": ("FADD", "FMUL", "FFMA", "FSEL", "FSETP", "FMNMX", "MUFU", "HFMA2", "DADD", "DMUL", "DFMA"),
+         "integer": ("IMAD", "IADD3", "VIADD", "ISETP", "LOP3", "SHF", "SEL", "LEA", "IABS", "PRMT", "MOV", "IMNMX")}
+
+
+def instruction_mix(body: list[str], lanes: int, nodes: int) -> str:
+    """A loop's instructions by kind and, for a walk over a patch of ``nodes`` nodes, the nodes a lane takes per
+    iteration: the walk's counter is compared with a last start within 8 ``lanes`` of ``nodes`` and stepped by k
+    lanes, R = R + k lanes, or into a new register where it holds none ("" where no counter is: not a walk)."""
+    mnemonics = [re.sub(r"^@!?U?P\w+\s+", "", o).split()[0].split(".")[0] for o in body]
+    counts = {kind: sum(m in names for m in mnemonics) for kind, names in KINDS.items()}
+    counts["memory"] = sum(m in ("LDG", "STG", "REDG", "LDS", "STS", "LDL", "STL") for m in mnemonics)
+    counters = {m[1] for o in body if (m := re.search(r"ISETP\S*\s+P\d,\s+PT,\s+(R\d+)(?:\.reuse)?,\s+0x([0-9a-f]+)", o))
+                and nodes - 8 * lanes <= int(m[2], 16) < nodes}
+    adds = [(m[1] == m[2], int(m[3], 16) // lanes) for o in body
+            if (m := re.match(r"(?:VIADD|IADD3)\s+(R\d+),\s+(R\d+),\s+0x([0-9a-f]+)", o)) and m[2] in counters
+            and int(m[3], 16) % lanes == 0]
+    k = max(adds, default=None)  # a counter's own step (R = R + k lanes) before the other nodes' indices from it
+    per_node = f", {len(body) / k[1]:.0f} per node ({k[1]} a lane per iteration)" if k else ""
+    return ", ".join(f"{kind} {n}" for kind, n in counts.items()) + per_node
+
+
+def memory_order(cubin: Path, lanes: int, nodes: int) -> list[str]:
+    """Per loop of the machine code (a branch back to an earlier label), its LDG / STG / RED as L / S / R, and its
+    ``instruction_mix``."""
     lines = subprocess.run(["nvdisasm", "-c", str(cubin)], capture_output=True, text=True, check=True).stdout.splitlines()
     labels, code = {}, []
     for line in lines:
@@ -58,15 +82,20 @@ def memory_order(cubin: Path) -> list[str]:
             labels[label[1]] = len(code)
         elif op := re.search(r"/\*[0-9a-f]{4,}\*/\s+(.*?);", line):
             code.append(op[1])
-    loops = []
+    spans = []
     for end, op in enumerate(code):
         back = re.search(r"BRA\s+(?:\S+\s+)?`\((\.L_x_\d+)\)", op)
         if back and labels.get(back[1], end + 1) <= end:
-            body = code[labels[back[1]]:end + 1]
-            order = "".join(kind for o in body for kind, mnemonic in (("L", "LDG"), ("S", "STG"), ("R", "RED"))
-                            if re.search(rf"\b{mnemonic}", o))
-            if order:
-                loops.append(f"{len(body)} instructions: {order}")
+            spans.append((labels[back[1]], end))
+    loops = []
+    for start, end in spans:
+        body = code[start:end + 1]
+        order = "".join(kind for o in body for kind, mnemonic in (("L", "LDG"), ("S", "STG"), ("R", "RED"))
+                        if re.search(rf"\b{mnemonic}", o))
+        inner = not any(start <= s < e <= end for s, e in spans if (s, e) != (start, end))
+        mix = instruction_mix(body, lanes, nodes) if inner else "holds the loops above"  # an outer loop: no per-node count
+        if order:
+            loops.append(f"{len(body)} instructions ({mix}): {order}")
     return loops
 
 
@@ -96,7 +125,7 @@ def main(argv=None):
                 cubin = where / "kernel.cubin" if args.memory_order else None
                 regs, spills = usage(kernel, ptxas, where, cubin)
                 print(f"{block:>5} {min_blocks:>10}  {name:<13} {regs:>9}  {spills}")
-                for loop in memory_order(cubin) if cubin else []:
+                for loop in memory_order(cubin, block, args.patch ** 2) if cubin else []:
                     print(f"{'':>33}loop of {loop}")
 
 

@@ -117,18 +117,35 @@ def test_patch_loops_address_nodes_without_strided_index_arithmetic(tmp_path):
             assert "mul.lo.s64" not in body, kernel.key
 
 
+def _kernel_registers():
+    spec = importlib.util.spec_from_file_location("kernel_registers", Path(__file__).parents[1] / "scripts" / "kernel_registers.py")
+    kernel_registers = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(kernel_registers)
+    return kernel_registers
+
+
 @pytest.mark.skipif(shutil.which("ptxas") is None, reason="needs the CUDA toolkit's ptxas (scripts/kernel_registers.py)")
 def test_stepping_kernels_fit_eight_blocks_of_128_lanes_per_sm(tmp_path):
     """``stepper.CUDA_CELL_BLOCK`` gives 128 lanes per cell and counts on eight blocks per SM: that holds
     only while no stepping kernel needs more than 65536 / (8 * 128) = 64 registers a thread. Assembled for sm_90
     by ptxas (whose counts equal Nsight Compute's on the H100), float32, the paper preset's patch, without spills."""
-    spec = importlib.util.spec_from_file_location("kernel_registers", Path(__file__).parents[1] / "scripts" / "kernel_registers.py")
-    kernel_registers = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(kernel_registers)
+    kernel_registers = _kernel_registers()
     ks = _Kernels(wp.float32, Terms(), False, False, P, 128)
     for kernel in (ks.force_and_torque, *ks.rate_update.values()):
         registers, spills = kernel_registers.usage(kernel, shutil.which("ptxas"), tmp_path / kernel.key)
         assert registers <= 64 and spills == 0, (kernel.key, registers, spills)
+
+
+def test_instruction_mix_counts_a_patch_walks_nodes_by_its_counter():
+    """``kernel_registers.py --memory-order``'s instructions per node: a loop over a 45 x 45 patch whose counter
+    (compared with the last start, 2025 - 4 * 128) steps 4 nodes of 128 lanes. Neither a 64-bit pointer's step in
+    bytes (0x800 with a carry) nor the next node's index from the counter (+0x80) is the count."""
+    mix = _kernel_registers().instruction_mix
+    walk = ["LDG.E R15, desc[UR14][R14.64]", "IADD3 R21, R13, 0x80, RZ", "FMUL R12, R15, R15",
+            "REDG.E.ADD.F32x4.FTZ.RN.STRONG.GPU desc[UR14][R18.64], R12", "IADD3 R42, P3, R42, 0x800, RZ",
+            "ISETP.GE.AND P4, PT, R39, 0x5e9, PT", "IADD3 R39, R39, 0x200, RZ", "@!P4 BRA `(.L_x_38)"]
+    assert mix(walk, 128, 45 * 45) == "float 1, integer 4, memory 2, 2 per node (4 a lane per iteration)"
+    assert mix(walk, 128, 31 * 31) == "float 1, integer 4, memory 2"  # 1513 is past a 31 x 31 patch
 
 
 def test_kernels_with_lanes_of_their_own_are_compiled_for_them(tmp_path):
