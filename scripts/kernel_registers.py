@@ -66,7 +66,7 @@ def instruction_mix(body: list[str], lanes: int, nodes: int) -> str:
                 and nodes - 8 * lanes <= int(m[2], 16) < nodes}
     adds = [(m[1] == m[2], int(m[3], 16) // lanes) for o in body
             if (m := re.match(r"(?:VIADD|IADD3)\s+(R\d+),\s+(R\d+),\s+0x([0-9a-f]+)", o)) and m[2] in counters
-            and int(m[3], 16) % lanes == 0]
+            and int(m[3], 16) % lanes == 0 and int(m[3], 16) > 0]
     k = max(adds, default=None)  # a counter's own step (R = R + k lanes) before the other nodes' indices from it
     per_node = f", {len(body) / k[1]:.0f} per node ({k[1]} a lane per iteration)" if k else ""
     return ", ".join(f"{kind} {n}" for kind, n in counts.items()) + per_node

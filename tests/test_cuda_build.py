@@ -141,7 +141,7 @@ def test_instruction_mix_counts_a_patch_walks_nodes_by_its_counter():
     (compared with the last start, 2025 - 4 * 128) steps 4 nodes of 128 lanes. Neither a 64-bit pointer's step in
     bytes (0x800 with a carry) nor the next node's index from the counter (+0x80) is the count."""
     mix = _kernel_registers().instruction_mix
-    walk = ["LDG.E R15, desc[UR14][R14.64]", "IADD3 R21, R13, 0x80, RZ", "FMUL R12, R15, R15",
+    walk = ["LDG.E R15, desc[UR14][R14.64]", "IADD3 R21, R39, 0x80, RZ", "FMUL R12, R15, R15",
             "REDG.E.ADD.F32x4.FTZ.RN.STRONG.GPU desc[UR14][R18.64], R12", "IADD3 R42, P3, R42, 0x800, RZ",
             "ISETP.GE.AND P4, PT, R39, 0x5e9, PT", "IADD3 R39, R39, 0x200, RZ", "@!P4 BRA `(.L_x_38)"]
     assert mix(walk, 128, 45 * 45) == "float 1, integer 4, memory 2, 2 per node (4 a lane per iteration)"
