@@ -211,10 +211,13 @@ class TrajectoryWriter:
     # n frames rewrites each array's metadata about log2(n / 16) times (a resize of a paper frame's 21 arrays
     # costs zarr ~10 ms)
 
-    def __init__(self, path: str, attrs: dict, arrays: dict, fsync: bool):
+    def __init__(self, path: str, arrays: dict, fsync: bool):
         self.path = path
         self._arrays = arrays
         self._fsync = fsync
+        with open(os.path.join(path, "zarr.json"), "rb") as f:
+            self._root = json.load(f)  # the root's metadata as zarr wrote it: its attributes, and the base of _commit
+        attrs = self._root["attributes"]
         self.Lx, self.Ly, self.N = int(attrs["Lx"]), int(attrs["Ly"]), int(attrs["N"])
         self.dtype = np.dtype(attrs["dtype"])
         self.field_names = tuple(attrs["field_names"])
@@ -223,8 +226,6 @@ class TrajectoryWriter:
         self._capacity = int(arrays["step"].shape[0])  # frames the arrays are grown to (>= frames_complete)
         self._last_step = int(arrays["step"][self._fc - 1]) if self._fc else None
         self._closed = False
-        with open(os.path.join(path, "zarr.json"), "rb") as f:
-            self._root = json.load(f)  # the root's metadata as zarr wrote it, for _commit
         direct = {name: a for name, a in arrays.items() if writable_directly(a)}
         self._chunks = FrameChunks(path, direct) if direct else None
 
@@ -303,7 +304,7 @@ class TrajectoryWriter:
                                dimension_names=[name], **common)
             a[:] = np.arange(n, dtype=np.int32)
         g.attrs.update(root_attrs)  # root attributes last: a store without them is not warpcell's
-        return cls(p, root_attrs, arrays, fsync)
+        return cls(p, arrays, fsync)
 
     @classmethod
     def open(cls, path: str | os.PathLike, *, truncate_after_step: int | None = None,
@@ -324,9 +325,8 @@ class TrajectoryWriter:
             if keep < fc:
                 fc = keep
                 g.attrs["frames_complete"] = fc  # shrink the commit mark before the data
-                attrs["frames_complete"] = fc
         sync(_resize_all([a for a in arrays.values() if a.shape[0] > fc], fc))
-        return cls(p, attrs, arrays, fsync)
+        return cls(p, arrays, fsync)
 
     # ------------------------------------------------------------------ writing
     @property
