@@ -7,10 +7,12 @@
 # writer's costs on /tmp and /dev/shm; the whole CUDA test set; bench.py's rows at the defaults (bands, 128 lanes);
 # the paper scene's speed vs accuracy (~400 s in all).
 #   bash docs/results/session15-prepared/call-e.sh        (eight files under $OUT: the tool returns about eight)
-# As the third staging call (bash ../shared/gpu/stage-wheels.sh; the first two as it prints), carry .gpu/3 and .gpu/final:
-#   cp .gpu/3/* /tmp/stage/ && (cd /tmp/stage && cat warp.part.0* > "$(cat warp.name)" && sha256sum -c warp.sha256 &&
-#   python3 -m pip install -q --no-index --no-deps --no-compile --no-cache-dir --target /tmp/site ./*.whl) &&
+# As the second staging call of scripts/stage_site.sh (session 18: two calls; its first as it prints), carry .gpu/s2
+# and .gpu/final:
+#   cp .gpu/s2/* /tmp/stage/ && (cd /tmp/stage && cat site.part.0* > site.tar.xz && sha256sum -c site.sha256 &&
+#   mkdir -p /tmp/site && python3 -c "import tarfile; tarfile.open('site.tar.xz').extractall('/tmp/site')") &&
 #   bash docs/results/session15-prepared/call-e.sh
+# (or as the third of ../shared/gpu/stage-wheels.sh's calls, carrying .gpu/3 and .gpu/final, as its header printed)
 cd "$(dirname "$0")/../../.."
 mkdir -p "$OUT"
 export PYTHONUNBUFFERED=1
