@@ -9,10 +9,16 @@ fsync and the rest (checkpoint.py fsyncs every file and directory before it comm
     python scripts/output_cost.py --codecs        # and the append with the frames' chunks left uncompressed
     python scripts/output_cost.py --no-stress     # a frame without sigma_xx/xy/yy (the scene key output.stress = false)
     python scripts/output_cost.py --sustained 301 # a paper run's 301 frames back to back: does the pace hold?
+    python scripts/output_cost.py --through-writer 301 --device cuda   # and as a run hands them to its writer
 
 ``--codecs`` times what the append would cost if the store's frames were not Zstd-compressed: the chunk files
 written raw, and raw with a CRC32C checksum (the integrity check Zstd's content checksum gives now). Neither is a
 format warpcell writes (docs/FORMAT.md): the timing says what such a format change would buy.
+
+``--through-writer`` hands frames to the process's writer as a run does (``warpcell.output``): each one's arrays
+copied off the device into pinned memory behind an event, taken off by the writer's fetching thread and stored
+by its child process. Its pace is what bounds a run whose GPU outpaces the writer; the appends above time the
+child's part alone.
 """
 
 from __future__ import annotations
@@ -24,9 +30,13 @@ import tempfile
 import time
 
 import numpy as np
+import warp as wp
 import zarr
 
 from warpcell import checkpoint
+from warpcell.device import resolve_device
+from warpcell.output import TrajectoryOutput
+from warpcell.transfer import HostCopies
 from warpcell.simulation import CELL_SERIES, TISSUE_FIELDS
 from warpcell.trajectory import STRESS_FIELDS, TrajectoryWriter
 
@@ -57,6 +67,23 @@ def median_ms(f, repeat: int) -> float:
     return 1e3 * statistics.median(times)
 
 
+def through_writer(d: str, fields: dict, cells: dict, frames: int, device: str) -> float:
+    """Seconds a frame, over ``frames`` frames handed to the process's writer from device arrays."""
+    dev = resolve_device(device)
+    on_device = {k: wp.array(v, device=dev) for k, v in {**fields, **{f"cell_{c}": v for c, v in cells.items()}}.items()}
+    copies = HostCopies(dev)
+    out = TrajectoryOutput.create(os.path.join(d, "lane.zarr"), *next(iter(fields.values())).shape, len(cells["x"]),
+                                  {}, dtype="float32", fields=list(fields), frames=frames)
+    out.wait()
+    t = time.perf_counter()
+    for k in range(frames):
+        raw = copies.copy(on_device)
+        out._requests.submit("append", out.path, float(k), k, raw.then(lambda h: {f: h[f] for f in fields}),
+                             raw.then(lambda h: {c: h[f"cell_{c}"] for c in cells}, 0))
+    out.wait()
+    return (time.perf_counter() - t) / frames
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--L", type=int, default=400)
@@ -69,6 +96,9 @@ def main(argv=None):
     ap.add_argument("--no-stress", action="store_true", help="frames without the stress fields (output.stress = false)")
     ap.add_argument("--sustained", type=int, default=0, metavar="FRAMES",
                     help="then append this many frames back to back and print the first and last tenth's mean")
+    ap.add_argument("--through-writer", type=int, default=0, metavar="FRAMES",
+                    help="then hand this many frames to the process's writer, as a run does, from --device arrays")
+    ap.add_argument("--device", default="cpu", help="where --through-writer's arrays live (cpu, cuda)")
     args = ap.parse_args(argv)
     rng = np.random.default_rng(0)
     # smooth fields (compress like simulation output, unlike white noise)
@@ -114,6 +144,7 @@ def main(argv=None):
         checkpoint._fsync_tree = checkpoint._fsync_path = lambda path: None
         unsynced = median_ms(lambda k: checkpoint.save_checkpoint(ckpt, arrays, {"step": 1000 + k}), args.repeat)
         checkpoint._fsync_tree, checkpoint._fsync_path = fsync_tree, fsync_path
+        lane = through_writer(d, fields, cells, args.through_writer, args.device) if args.through_writer else None
     appends = ", ".join(f"{ms:.1f} ms (zarr async.concurrency {c})" for c, ms in frame.items())
     print(f"{args.cells} cells, {args.L}^2, patch {args.patch}, {len(names)} fields: frame append {appends}; "
           f"checkpoint save {save:.1f} ms ({save - unsynced:.1f} ms of it fsync)")
@@ -125,6 +156,8 @@ def main(argv=None):
         print(f"{len(sustained)} appends back to back ({mb:.1f} MB of values each): {1e3 * statistics.mean(sustained):.1f} ms "
               f"a frame on average, first tenth {1e3 * statistics.mean(sustained[:tenth]):.1f} ms, last tenth "
               f"{1e3 * statistics.mean(sustained[-tenth:]):.1f} ms; {mb * len(sustained) / sum(sustained):.0f} MB/s")
+    if lane is not None:
+        print(f"{args.through_writer} frames through the process's writer from {args.device} arrays: {1e3 * lane:.1f} ms a frame")
 
 
 if __name__ == "__main__":

@@ -20,6 +20,7 @@ from test_driver import assert_same_run, small_scene
 from traj_kill import LX, LY, N, frame
 from warpcell import checkpoint, driver, output, writer_process
 from warpcell.trajectory import TrajectoryWriter, open_trajectory
+from warpcell.transfer import Deferred
 
 
 def test_the_store_equals_a_synchronous_run(tmp_path, monkeypatch):
@@ -166,6 +167,28 @@ def test_a_checkpoint_waits_for_the_frames_before_it_and_is_skipped_after_a_fail
         writer.submit("checkpoint", "ck", {}, {"step": 30}, follows="t").result()
     writer.submit("checkpoint", "other", {}, {"step": 30}, follows="u").result()  # another run's store is not stopped
     writer.close()
+
+
+def test_the_writer_fetches_a_frames_values_while_its_child_stores_the_frame_before(monkeypatch):
+    """One thread takes a frame's values off the device (its ``Deferred`` values) while another waits for the
+    child to store the frame before: the copies out of pinned memory do not add to the child's time a frame."""
+    fetched = threading.Event()
+
+    class Process(_FakeProcess):
+        def call(self, op, path, *args):
+            if args[1] == 10:  # the first frame is stored only once the second's values are fetched
+                assert fetched.wait(5), "the second frame's values were fetched only after the first was stored"
+            return super().call(op, path, *args)
+
+    monkeypatch.setattr(output, "WriterProcess", Process)
+    monkeypatch.setattr(_FakeProcess, "log", [])
+    writer = output._Writer()
+    first = writer.submit("append", "t", 1.0, 10, {}, {})
+    second = writer.submit("append", "t", 2.0, 20, Deferred(lambda: fetched.set() or {}, 0), {})
+    first.result()
+    second.result()
+    writer.close()
+    assert [e[:2] for e in _FakeProcess.log] == [("append", 10), ("append", 20)]
 
 
 def test_arrays_travel_through_the_shared_buffer_bit_for_bit_and_it_grows(tmp_path):

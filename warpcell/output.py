@@ -15,21 +15,28 @@ from warpcell.writer_process import WriterProcess, leaves, map_leaves, payload_b
 
 
 class _Lane:
-    """A child process (``warpcell.writer_process``) fed in order by one thread of this process, which waits
-    for each reply so that the simulation's thread never does."""
+    """A child process (``warpcell.writer_process``) fed in order by two threads of this process: one takes each
+    request's values off the device (its ``Deferred`` values, ``warpcell.transfer``: the copies out of pinned memory
+    and a frame's assembly), the other hands the requests to the child and waits for each reply. So the next
+    frame is copied while the child stores the last one, and the simulation's thread waits for neither."""
 
     def __init__(self, name: str):
+        self.fetcher = ThreadPoolExecutor(1, thread_name_prefix=f"warpcell-{name}-fetch")
         self.thread = ThreadPoolExecutor(1, thread_name_prefix=f"warpcell-{name}")
         self.process = WriterProcess()
 
-    def call(self, op: str, path: str, *args):
-        """The child's reply to a request whose ``Deferred`` values (``warpcell.transfer``) arrive first: this
-        thread waits for the device, not the simulation's."""
-        return self.process.call(op, path, *map_leaves(args, lambda v: v.result() if isinstance(v, Deferred) else v))
+    def fetch(self, args: tuple) -> Future:
+        """``args`` with their ``Deferred`` values resolved, on the fetching thread."""
+        return self.fetcher.submit(map_leaves, args, lambda v: v.result() if isinstance(v, Deferred) else v)
+
+    def call(self, op: str, path: str, fetched: Future):
+        """The child's reply to a request whose arguments ``fetch`` resolves (its failure is the request's)."""
+        return self.process.call(op, path, *fetched.result())
 
     def finish(self) -> None:
         """Wait until every request handed over is answered, then tell the child to exit."""
         self.thread.shutdown(wait=True)
+        self.fetcher.shutdown(wait=True)
         self.process.stop()
 
 
@@ -56,30 +63,32 @@ class _Writer:
     def submit(self, op: str, path: str, *args, follows: str | None = None) -> Future:
         """Hand a request over; a checkpoint names the trajectory it ``follows`` (None: none)."""
         if op == "checkpoint":
-            future = self.checkpoints.thread.submit(self._checkpoint, self._last_frames, follows, op, path, *args)
+            fetched = self.checkpoints.fetch(args)
+            future = self.checkpoints.thread.submit(self._checkpoint, self._last_frames, follows, op, path, fetched)
         else:
-            future = self._last_frames = self.frames.thread.submit(self._frames, op, path, *args)
+            fetched = self.frames.fetch(args)
+            future = self._last_frames = self.frames.thread.submit(self._frames, op, path, fetched)
         size = payload_bytes(args) + sum(v.nbytes for v in leaves(args) if isinstance(v, Deferred))
         self._queued = [(f, n) for f, n in self._queued if not f.done()] + [(future, size)]
         while len(self._queued) > 1 and sum(n for _, n in self._queued) > self.BUDGET:
             wait([self._queued.pop(0)[0]])  # its result (or error) goes to the callback that made it
         return future
 
-    def _frames(self, op: str, path: str, *args):
+    def _frames(self, op: str, path: str, fetched: Future):
         try:
-            return self.frames.call(op, path, *args)
+            return self.frames.call(op, path, fetched)
         except BaseException as e:
             self._failed.setdefault(path, e)  # before the request's future is done
             raise
 
-    def _checkpoint(self, earlier: Future | None, follows: str | None, *request):
+    def _checkpoint(self, earlier: Future | None, follows: str | None, op: str, path: str, fetched: Future):
         """Store a checkpoint once the trajectory request before it (and so every one) is done, unless one
         for ``follows`` failed."""
         if earlier is not None:
             wait([earlier])
         if follows in self._failed:
             raise RuntimeError(f"not checkpointed: an earlier frame write failed ({self._failed[follows]})")
-        return self.checkpoints.call(*request)
+        return self.checkpoints.call(op, path, fetched)
 
     def close(self) -> None:
         """The frames first (a checkpoint may wait for them), then both children exit at once."""

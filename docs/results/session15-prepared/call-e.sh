@@ -30,6 +30,8 @@ in_tree timeout 60 python scripts/run_timing.py paper --device cuda $RKL2 $LEAN 
 date -u
 { for d in /tmp /dev/shm; do echo "== TMPDIR=$d"; TMPDIR=$d in_tree timeout 40 python scripts/output_cost.py --repeat 10 --codecs 2>&1 | tail -2
     for lean in "" --no-stress; do TMPDIR=$d in_tree timeout 40 python scripts/output_cost.py --repeat 3 --sustained 301 $lean 2>&1 | tail -2; done; done
+  echo "== frames through the process's writer from cuda arrays (session 18: fetched while the child stores)"
+  in_tree timeout 40 python scripts/output_cost.py --repeat 3 --no-stress --through-writer 301 --device cuda 2>&1 | tail -1
   echo "== two output_cost.py processes at once (TMPDIR=/tmp): do two writer children scale?"
   for k in 1 2; do in_tree timeout 40 python scripts/output_cost.py --repeat 10 2>&1 | tail -1 & done; wait
   for d in /tmp /dev/shm; do in_tree python3 - "$d" <<'PY'
