@@ -36,9 +36,9 @@ import zarr
 from warpcell import checkpoint
 from warpcell.device import resolve_device
 from warpcell.output import TrajectoryOutput
-from warpcell.transfer import HostCopies
 from warpcell.simulation import CELL_SERIES, TISSUE_FIELDS
 from warpcell.trajectory import STRESS_FIELDS, TrajectoryWriter
+from warpcell.transfer import HostCopies
 
 
 class Raw:
@@ -67,19 +67,34 @@ def median_ms(f, repeat: int) -> float:
     return 1e3 * statistics.median(times)
 
 
+class DeviceFrames:
+    """Stands in for a ``Simulation`` before a ``TrajectoryOutput``: the same frame at every step, its arrays on
+    ``device`` and copied off as ``Simulation.request_output`` copies them (``HostCopies``)."""
+
+    def __init__(self, fields: dict, cells: dict, device: str):
+        dev = resolve_device(device)
+        self._fields = {k: wp.array(v, device=dev) for k, v in fields.items()}
+        self._cells = {k: wp.array(v, device=dev) for k, v in cells.items()}
+        self._copies = HostCopies(dev)
+        self.step_count, self.time = 0, 0.0
+
+    def request_output(self):
+        names = list(self._fields)
+        raw = self._copies.copy({**self._fields, **{f"cell_{c}": a for c, a in self._cells.items()}})
+        return raw.then(lambda h: {"fields": {f: h[f] for f in names}, "cells": {c: h[f"cell_{c}"] for c in self._cells}})
+
+
 def through_writer(d: str, fields: dict, cells: dict, frames: int, device: str) -> float:
-    """Seconds a frame, over ``frames`` frames handed to the process's writer from device arrays."""
-    dev = resolve_device(device)
-    on_device = {k: wp.array(v, device=dev) for k, v in {**fields, **{f"cell_{c}": v for c, v in cells.items()}}.items()}
-    copies = HostCopies(dev)
-    out = TrajectoryOutput.create(os.path.join(d, "lane.zarr"), *next(iter(fields.values())).shape, len(cells["x"]),
-                                  {}, dtype="float32", fields=list(fields), frames=frames)
+    """Seconds a frame, over ``frames`` frames handed to the process's writer from ``device`` arrays."""
+    source = DeviceFrames(fields, cells, device)
+    Ly, Lx = next(iter(fields.values())).shape
+    out = TrajectoryOutput.create(os.path.join(d, "lane.zarr"), Lx, Ly, len(cells["x"]), {}, dtype="float32",
+                                  fields=list(fields), frames=frames)
     out.wait()
     t = time.perf_counter()
     for k in range(frames):
-        raw = copies.copy(on_device)
-        out._requests.submit("append", out.path, float(k), k, raw.then(lambda h: {f: h[f] for f in fields}),
-                             raw.then(lambda h: {c: h[f"cell_{c}"] for c in cells}, 0))
+        source.step_count, source.time = k, float(k)
+        out(source)
     out.wait()
     return (time.perf_counter() - t) / frames
 

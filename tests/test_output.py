@@ -213,3 +213,18 @@ def test_arrays_travel_through_the_shared_buffer_bit_for_bit_and_it_grows(tmp_pa
             assert meta["step"] == step and all(np.array_equal(stored[k], v) for k, v in arrays.items())
     finally:
         process.close()
+
+
+def test_output_cost_hands_frames_to_the_writer_as_a_run_does(tmp_path):
+    """``scripts/output_cost.py --through-writer`` times what a run's writer does: so its frames must arrive whole."""
+    sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "scripts"))
+    import output_cost
+    from warpcell.simulation import CELL_SERIES
+
+    fields = {"phi_sum": np.arange(48, dtype=np.float32).reshape(6, 8), "pressure": np.full((6, 8), 2.5, np.float32)}
+    cells = {c: np.arange(3, dtype=np.float32) + k for k, c in enumerate(CELL_SERIES)}
+    assert output_cost.through_writer(str(tmp_path), fields, cells, 4, "cpu") > 0
+    t = open_trajectory(tmp_path / "lane.zarr", verify=True)
+    assert (len(t), t.Lx, t.Ly, t.N) == (4, 8, 6, 3) and list(t.step) == [0, 1, 2, 3]
+    np.testing.assert_array_equal(t.field("phi_sum"), np.broadcast_to(fields["phi_sum"], (4, 6, 8)))
+    np.testing.assert_array_equal(t.cell("theta")[3], cells["theta"])
