@@ -7,12 +7,13 @@
 #   bash scripts/stage_site.sh
 # It writes .gpu/s1 and .gpu/s2 (git-ignored with .gpu/) and prints the two calls.
 set -euo pipefail
-cd "$(git rev-parse --show-toplevel)"
+root=$(git rev-parse --show-toplevel)
+cd "$root"
 [ -f .gpu/3/warp.name ] || { echo "stage_site.sh: no .gpu/3/warp.name; run bash ../shared/gpu/stage-wheels.sh first" >&2; exit 2; }
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 cat .gpu/1/warp.part.0* .gpu/2/warp.part.0* .gpu/3/warp.part.0* > "$work/$(cat .gpu/3/warp.name)"
-(cd "$work" && sha256sum -c "$OLDPWD/.gpu/3/warp.sha256" >/dev/null)
+(cd "$work" && sha256sum -c "$root/.gpu/3/warp.sha256" >/dev/null)
 python3 - "$work" .gpu/3/*.whl <<'PY'
 import sys, zipfile, pathlib, shutil
 work = pathlib.Path(sys.argv[1])

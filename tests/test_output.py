@@ -215,9 +215,9 @@ def test_arrays_travel_through_the_shared_buffer_bit_for_bit_and_it_grows(tmp_pa
         process.close()
 
 
-def test_output_cost_hands_frames_to_the_writer_as_a_run_does(tmp_path):
+def test_output_cost_hands_frames_to_the_writer_as_a_run_does(tmp_path, monkeypatch):
     """``scripts/output_cost.py --through-writer`` times what a run's writer does: so its frames must arrive whole."""
-    sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "scripts"))
+    monkeypatch.syspath_prepend(os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "scripts"))
     import output_cost
     from warpcell.simulation import CELL_SERIES
 

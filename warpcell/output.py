@@ -62,12 +62,12 @@ class _Writer:
 
     def submit(self, op: str, path: str, *args, follows: str | None = None) -> Future:
         """Hand a request over; a checkpoint names the trajectory it ``follows`` (None: none)."""
-        if op == "checkpoint":
-            fetched = self.checkpoints.fetch(args)
-            future = self.checkpoints.thread.submit(self._checkpoint, self._last_frames, follows, op, path, fetched)
+        lane = self.checkpoints if op == "checkpoint" else self.frames
+        fetched = lane.fetch(args)
+        if lane is self.checkpoints:
+            future = lane.thread.submit(self._checkpoint, self._last_frames, follows, op, path, fetched)
         else:
-            fetched = self.frames.fetch(args)
-            future = self._last_frames = self.frames.thread.submit(self._frames, op, path, fetched)
+            future = self._last_frames = lane.thread.submit(self._frames, op, path, fetched)
         size = payload_bytes(args) + sum(v.nbytes for v in leaves(args) if isinstance(v, Deferred))
         self._queued = [(f, n) for f, n in self._queued if not f.done()] + [(future, size)]
         while len(self._queued) > 1 and sum(n for _, n in self._queued) > self.BUDGET:
