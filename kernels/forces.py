@@ -8,7 +8,8 @@ import functools
 import warp as wp
 
 from . import access, free_energy, stencil
-from .stencil import cell_and_lane, lattice_index, next_node, ordered_cell_and_lane, patch_node, walk
+from .stencil import (cell_and_lane, lattice_corner, lattice_index, next_node, ordered_cell_and_lane, patch_node,
+                      patch_wraps, walk)
 from .terms import Terms, launch_bounds, module_options
 
 
@@ -24,6 +25,37 @@ def build(scalar, terms: Terms, nine_point: bool, P: int, block: int, determinis
     vec2 = wp.types.vector(length=2, dtype=scalar)
     vec3 = wp.types.vector(length=3, dtype=scalar)
     vec4 = wp.types.vector(length=4, dtype=scalar)
+
+    @wp.func
+    def scatter_pair(velocity: wp.array(dtype=vec2), phi: wp.array(dtype=scalar), k: int, pair: bool, site_a: int,
+                     site_b: int, ux: scalar, uy: scalar):
+        """phi u into the tissue velocity at node k's site and, if ``pair``, at node k + block's."""
+        p_a = load(phi, k)
+        p_b = load(phi, wp.where(pair, k + block, k))
+        add2(velocity, site_a, vec2(p_a * ux, p_a * uy))
+        if pair:
+            add2(velocity, site_b, vec2(p_b * ux, p_b * uy))
+
+    @wp.func
+    def node_terms(phi: wp.array(dtype=scalar), k: int, r: int, c: int, q: vec4, c2: scalar, s2: scalar, zeta: scalar,
+                   rep_coef: scalar, acc: vec3) -> vec3:
+        """acc = (Fx, Fy, tau lambda) with node k = (r, c) added, q its site's tissue sums. The sums come in and go
+        out, so each term is one fused multiply-add (a returned term, added after, cost six more instructions)."""
+        fx = acc[0]
+        fy = acc[1]
+        tq = acc[2]
+        if wp.static(terms.force):
+            g = gradient(neighbourhood(phi, k, r, c, P))
+            if wp.static(terms.repulsion):
+                pv = pressure(q[0], q[1], rep_coef)
+                fx += pv * g[0]
+                fy += pv * g[1]
+            if wp.static(terms.active):
+                fx += zeta * (q[2] * g[0] + q[3] * g[1])
+                fy += zeta * (q[3] * g[0] - q[2] * g[1])
+        if wp.static(terms.torque):
+            tq += load(phi, k) * (c2 * q[3] - s2 * q[2])
+        return vec3(fx, fy, tq)
 
     @wp.kernel(module="unique", module_options=module_options(deterministic_records),
                launch_bounds=launch_bounds(block, min_blocks))
@@ -57,29 +89,22 @@ def build(scalar, terms: Terms, nine_point: bool, P: int, block: int, determinis
         zeta = coefficients[i, 0]
         r0, c0 = patch_node(lane, P)
         base = i * nodes
-        fx = scalar(0.0)
-        fy = scalar(0.0)
-        tq = scalar(0.0)
+        acc = vec3()
         r = r0
         c = c0
-        for j in range(lane, nodes, block):
-            k = base + j
-            site = lattice_index(x0, y0, row0, r, c, Lx, Ly)
-            q = load4(sums, site)
-            if wp.static(terms.force):
-                g = gradient(neighbourhood(phi, k, r, c, P))
-                if wp.static(terms.repulsion):
-                    pv = pressure(q[0], q[1], rep_coef)
-                    fx += pv * g[0]
-                    fy += pv * g[1]
-                if wp.static(terms.active):
-                    fx += zeta * (q[2] * g[0] + q[3] * g[1])
-                    fy += zeta * (q[3] * g[0] - q[2] * g[1])
-            if wp.static(terms.torque):
-                tq += load(phi, k) * (c2 * q[3] - s2 * q[2])
-            r, c = next_node(r, c, dr, dc, P)
+        # a patch clear of the lattice's edge finds its sites without the wrap (``stencil.patch_wraps``)
+        if patch_wraps(x0, y0, P, Lx, Ly):
+            for j in range(lane, nodes, block):
+                q = load4(sums, lattice_index(x0, y0, row0, r, c, Lx, Ly))
+                acc = node_terms(phi, base + j, r, c, q, c2, s2, zeta, rep_coef, acc)
+                r, c = next_node(r, c, dr, dc, P)
+        else:
+            corner = lattice_corner(x0, y0, row0, Lx)
+            for j in range(lane, nodes, block):
+                acc = node_terms(phi, base + j, r, c, load4(sums, corner + r * Lx + c), c2, s2, zeta, rep_coef, acc)
+                r, c = next_node(r, c, dr, dc, P)
         if wp.static(terms.force or terms.torque):
-            total = wp.tile_sum(wp.tile(vec3(fx, fy, tq), preserve_type=True))[0]  # every lane holds the block's sums
+            total = wp.tile_sum(wp.tile(acc, preserve_type=True))[0]  # every lane holds the block's sums
             if lane == 0:
                 if wp.static(terms.force):
                     force[i, 0] = total[0]
@@ -93,14 +118,19 @@ def build(scalar, terms: Terms, nine_point: bool, P: int, block: int, determinis
                 c = c0
                 # two nodes per iteration, both loads before either reduction (which may alias them, so the
                 # compiler keeps them in order): twice the loads in flight; a lane's last node may be alone
-                for j in range(lane, nodes, 2 * block):
-                    pair = j + block < nodes
-                    rb, cb = next_node(r, c, dr, dc, P)
-                    p_a = load(phi, base + j)
-                    p_b = load(phi, base + wp.where(pair, j + block, j))
-                    add2(velocity, lattice_index(x0, y0, row0, r, c, Lx, Ly), vec2(p_a * ux, p_a * uy))
-                    if pair:
-                        add2(velocity, lattice_index(x0, y0, row0, rb, cb, Lx, Ly), vec2(p_b * ux, p_b * uy))
-                    r, c = next_node(rb, cb, dr, dc, P)
+                if patch_wraps(x0, y0, P, Lx, Ly):
+                    for j in range(lane, nodes, 2 * block):
+                        pair = j + block < nodes
+                        rb, cb = next_node(r, c, dr, dc, P)
+                        scatter_pair(velocity, phi, base + j, pair, lattice_index(x0, y0, row0, r, c, Lx, Ly),
+                                     lattice_index(x0, y0, row0, rb, cb, Lx, Ly), ux, uy)
+                        r, c = next_node(rb, cb, dr, dc, P)
+                else:
+                    corner = lattice_corner(x0, y0, row0, Lx)
+                    for j in range(lane, nodes, 2 * block):
+                        pair = j + block < nodes
+                        rb, cb = next_node(r, c, dr, dc, P)
+                        scatter_pair(velocity, phi, base + j, pair, corner + r * Lx + c, corner + rb * Lx + cb, ux, uy)
+                        r, c = next_node(rb, cb, dr, dc, P)
 
     return force_and_torque

@@ -24,7 +24,8 @@ from enum import Enum
 import warp as wp
 
 from . import access, free_energy, patches, stencil, tissue
-from .stencil import cell_and_lane, lattice_index, next_node, ordered_cell_and_lane, patch_node, walk
+from .stencil import (cell_and_lane, lattice_corner, lattice_index, next_node, ordered_cell_and_lane, patch_node,
+                      patch_wraps, walk)
 from .terms import Terms, launch_bounds, module_options
 
 
@@ -140,6 +141,83 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
             com = centre_terms(new, x, y, trig_x, trig_y)
         return w, com
 
+    @wp.func
+    def pair_of(j: int, r: int, c: int):
+        """Whether a lane's node j = (r, c) has a partner node j + block this iteration (``Update.pairs_nodes``; a
+        lane's last node may be alone), and the partner's (row, column): its own where it has none."""
+        pair = j + block < nodes
+        if wp.static(not update.pairs_nodes):
+            pair = False
+        rb, cb = next_node(r, c, dr, dc, P)
+        return pair, wp.where(pair, rb, r), wp.where(pair, cb, c)
+
+    @wp.func
+    def advance_pair(ka: int, pair: bool, r: int, c: int, rb: int, cb: int, site_a: int, site_b: int, x0: int, y0: int,
+                     w: scalar, com: vec4, phi: wp.array(dtype=scalar), sums: wp.array(dtype=vec4),
+                     velocity: wp.array(dtype=vec2), y0_phi: wp.array(dtype=scalar), prev_phi: wp.array(dtype=scalar),
+                     k1_phi: wp.array(dtype=scalar), ch_bulk: scalar, ch_grad: scalar, area_term: scalar,
+                     rep_coef: scalar, ux: scalar, uy: scalar, h: scalar, recurrence: vec4, trig_x: wp.array(dtype=vec2),
+                     trig_y: wp.array(dtype=vec2), rate_phi: wp.array(dtype=scalar), out_phi: wp.array(dtype=scalar),
+                     moved_phi: wp.array(dtype=scalar)):
+        """Nodes ka = (r, c) and, if ``pair``, ka + block = (rb, cb) at lattice sites site_a and site_b: all loads of
+        both before any store (the stores may alias the loads, so the compiler keeps them in order, and one node's
+        loads alone leave the warps waiting on memory: docs/BENCHMARKS.md session 8), then each node's rate and
+        update (``advance_node``); returns omega and the centre-of-mass sums with theirs added."""
+        kb = wp.where(pair, ka + block, ka)  # a lone last node reads its own again, not past the patch
+        hood_a = neighbourhood(phi, ka, r, c, P)
+        s2_a = load4(sums, site_a)[0]
+        v_a = vec2()
+        if wp.static(spins):
+            v_a = load2(velocity, site_a)
+        y0_a = scalar(0.0)
+        if wp.static(update == Update.CORRECT or update.recurs):
+            y0_a = load(y0_phi, ka)
+        prev_a = scalar(0.0)
+        k1_a = scalar(0.0)
+        if wp.static(update.recurs):
+            prev_a = load(prev_phi, ka)
+            k1_a = load(k1_phi, ka)
+        if wp.static(update.pairs_nodes):
+            hood_b = neighbourhood(phi, kb, rb, cb, P)
+            s2_b = load4(sums, site_b)[0]
+            v_b = vec2()
+            if wp.static(spins):
+                v_b = load2(velocity, site_b)
+            y0_b = scalar(0.0)
+            if wp.static(update == Update.CORRECT or update.recurs):
+                y0_b = load(y0_phi, kb)
+            prev_b = scalar(0.0)
+            k1_b = scalar(0.0)
+            if wp.static(update.recurs):
+                prev_b = load(prev_phi, kb)
+                k1_b = load(k1_phi, kb)
+        dw, dcom = advance_node(ka, x0 + c, y0 + r, hood_a[0], laplacian(hood_a), gradient(hood_a), s2_a, v_a, y0_a,
+                                prev_a, k1_a, ch_bulk, ch_grad, area_term, rep_coef, ux, uy, h, recurrence, trig_x,
+                                trig_y, rate_phi, out_phi, moved_phi)
+        w += dw
+        com += dcom
+        if wp.static(update.pairs_nodes):
+            if pair:
+                dw, dcom = advance_node(kb, x0 + cb, y0 + rb, hood_b[0], laplacian(hood_b), gradient(hood_b), s2_b,
+                                        v_b, y0_b, prev_b, k1_b, ch_bulk, ch_grad, area_term, rep_coef, ux, uy, h,
+                                        recurrence, trig_x, trig_y, rate_phi, out_phi, moved_phi)
+                w += dw
+                com += dcom
+        return w, com
+
+    @wp.func
+    def new_node(base: int, k: int, r: int, c: int, in_place: bool, dx: int, dy: int, out_phi: wp.array(dtype=scalar),
+                 moved_phi: wp.array(dtype=scalar)) -> scalar:
+        """Node k = (r, c) of the patch at ``base`` in the new state, as the sums pass reads it: at the end of a
+        step moved to its new origin (and stored there), else as this lane's first pass wrote it."""
+        if wp.static(update.ends_step):
+            if in_place:
+                return load(moved_phi, k)  # this lane's own node, written above
+            p = shifted(out_phi, base, r, c, dx, dy, P)
+            store(moved_phi, k, p)
+            return p
+        return load(out_phi, k)  # this lane's own node, written above
+
     @wp.kernel(module="unique", module_options=module_options(records), launch_bounds=launch_bounds(block, min_blocks))
     def rate_update(
         order: wp.array(dtype=wp.int32),  # the cell of each block, if ``ordered`` (warpcell.cell_order)
@@ -207,56 +285,26 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
         w = scalar(0.0)  # omega_i
         r = r0
         c = c0
-        # two nodes per iteration, a stride apart, all loads of both before any store: the stores may alias the
-        # loads, so the compiler keeps them in order, and one node's loads alone leave the warps waiting on
-        # memory (Nsight Compute, docs/BENCHMARKS.md session 8); a lane's last node may be alone, and with
-        # ``Update.pairs_nodes`` off every node is
-        for j in range(lane, nodes, wp.static(2 * block if update.pairs_nodes else block)):
-            ka = base + j
-            pair = j + block < nodes
-            if wp.static(not update.pairs_nodes):
-                pair = False
-            rb, cb = next_node(r, c, dr, dc, P)
-            kb = wp.where(pair, ka + block, ka)  # a lone last node reads its own again, not past the patch
-            rb = wp.where(pair, rb, r)
-            cb = wp.where(pair, cb, c)
-            hood_a = neighbourhood(phi, ka, r, c, P)
-            hood_b = neighbourhood(phi, kb, rb, cb, P)
-            site_a = lattice_index(x0, y0, row0, r, c, Lx, Ly)
-            site_b = lattice_index(x0, y0, row0, rb, cb, Lx, Ly)
-            s2_a = load4(sums, site_a)[0]
-            s2_b = load4(sums, site_b)[0]
-            v_a = vec2()
-            v_b = vec2()
-            if wp.static(spins):
-                v_a = load2(velocity, site_a)
-                v_b = load2(velocity, site_b)
-            y0_a = scalar(0.0)
-            y0_b = scalar(0.0)
-            if wp.static(update == Update.CORRECT or update.recurs):
-                y0_a = load(y0_phi, ka)
-                y0_b = load(y0_phi, kb)
-            prev_a = scalar(0.0)
-            prev_b = scalar(0.0)
-            k1_a = scalar(0.0)
-            k1_b = scalar(0.0)
-            if wp.static(update.recurs):
-                prev_a = load(prev_phi, ka)
-                prev_b = load(prev_phi, kb)
-                k1_a = load(k1_phi, ka)
-                k1_b = load(k1_phi, kb)
-            dw, dcom = advance_node(ka, x0 + c, y0 + r, hood_a[0], laplacian(hood_a), gradient(hood_a), s2_a, v_a, y0_a,
-                                    prev_a, k1_a, ch_bulk, ch_grad, area_term, rep_coef, ux, uy, h, recurrence, trig_x,
-                                    trig_y, rate_phi, out_phi, moved_phi)
-            w += dw
-            com += dcom
-            if pair:
-                dw, dcom = advance_node(kb, x0 + cb, y0 + rb, hood_b[0], laplacian(hood_b), gradient(hood_b), s2_b,
-                                        v_b, y0_b, prev_b, k1_b, ch_bulk, ch_grad, area_term, rep_coef, ux, uy, h,
-                                        recurrence, trig_x, trig_y, rate_phi, out_phi, moved_phi)
-                w += dw
-                com += dcom
-            r, c = next_node(rb, cb, dr, dc, P)
+        # two nodes per iteration, a stride apart (``advance_pair``). A patch clear of the lattice's edge finds its
+        # sites without the wrap (``stencil.patch_wraps``); RKL2's last stage keeps the one walk, as a second would
+        # need 72 registers, past the 64 that eight blocks of 128 lanes per SM allow
+        if wp.static(update.pairs_nodes) and not patch_wraps(x0, y0, P, Lx, Ly):
+            corner = lattice_corner(x0, y0, row0, Lx)
+            for j in range(lane, nodes, wp.static(2 * block if update.pairs_nodes else block)):
+                pair, rb, cb = pair_of(j, r, c)
+                w, com = advance_pair(base + j, pair, r, c, rb, cb, corner + r * Lx + c, corner + rb * Lx + cb, x0, y0,
+                                      w, com, phi, sums, velocity, y0_phi, prev_phi, k1_phi, ch_bulk, ch_grad,
+                                      area_term, rep_coef, ux, uy, h, recurrence, trig_x, trig_y, rate_phi, out_phi,
+                                      moved_phi)
+                r, c = next_node(rb, cb, dr, dc, P)
+        else:
+            for j in range(lane, nodes, wp.static(2 * block if update.pairs_nodes else block)):
+                pair, rb, cb = pair_of(j, r, c)
+                w, com = advance_pair(base + j, pair, r, c, rb, cb, lattice_index(x0, y0, row0, r, c, Lx, Ly),
+                                      lattice_index(x0, y0, row0, rb, cb, Lx, Ly), x0, y0, w, com, phi, sums, velocity,
+                                      y0_phi, prev_phi, k1_phi, ch_bulk, ch_grad, area_term, rep_coef, ux, uy, h,
+                                      recurrence, trig_x, trig_y, rate_phi, out_phi, moved_phi)
+                r, c = next_node(rb, cb, dr, dc, P)
         if wp.static(clear):
             # the third set was last read by the previous evaluation: zero it for the next one to fill, site
             # by site over the whole lattice (a patch-node clear would write each site ~P^2 N / L^2 times)
@@ -308,19 +356,19 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
             a = scalar(0.0)
             r = r0
             c = c0
-            for j in range(lane, nodes, block):
-                p = scalar(0.0)
-                if wp.static(update.ends_step):
-                    if in_place:
-                        p = load(moved_phi, base + j)  # this lane's own node, written above
-                    else:
-                        p = shifted(out_phi, base, r, c, dx, dy, P)
-                        store(moved_phi, base + j, p)
-                else:
-                    p = load(out_phi, base + j)  # this lane's own node, written above
-                add_node(new_sums, new_sum_phi, lattice_index(ox, oy, row0, r, c, Lx, Ly), p, c2, s2)
-                a += p * p
-                r, c = next_node(r, c, dr, dc, P)
+            if patch_wraps(ox, oy, P, Lx, Ly):
+                for j in range(lane, nodes, block):
+                    p = new_node(base, base + j, r, c, in_place, dx, dy, out_phi, moved_phi)
+                    add_node(new_sums, new_sum_phi, lattice_index(ox, oy, row0, r, c, Lx, Ly), p, c2, s2)
+                    a += p * p
+                    r, c = next_node(r, c, dr, dc, P)
+            else:
+                corner = lattice_corner(ox, oy, row0, Lx)
+                for j in range(lane, nodes, block):
+                    p = new_node(base, base + j, r, c, in_place, dx, dy, out_phi, moved_phi)
+                    add_node(new_sums, new_sum_phi, corner + r * Lx + c, p, c2, s2)
+                    a += p * p
+                    r, c = next_node(r, c, dr, dc, P)
             a = wp.tile_sum(wp.tile(a))[0]
             if lane == 0:
                 area[i] = a

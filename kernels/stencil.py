@@ -82,6 +82,21 @@ def lattice_index(x0: int, y0: int, row0: int, r: int, c: int, Lx: int, Ly: int)
     return (row0 + wrap_once(y0 + r, Ly)) * Lx + wrap_once(x0 + c, Lx)
 
 
+@wp.func
+def patch_wraps(x0: int, y0: int, P: int, Lx: int, Ly: int) -> bool:
+    """Whether the patch with origin (x0, y0) crosses the lattice's periodic edge. Only such a patch needs
+    ``lattice_index``'s wrap; node (r, c) of any other lies at ``lattice_corner + r Lx + c``. The same for every lane
+    of a block, so a walk can take the cheaper path without its lanes parting (scatter walks, where the wrap was a
+    third of the instructions: docs/BENCHMARKS.md, session 19)."""
+    return x0 + P > Lx or y0 + P > Ly
+
+
+@wp.func
+def lattice_corner(x0: int, y0: int, row0: int, Lx: int) -> int:
+    """Flat lattice index of node (0, 0) of a patch with origin (x0, y0) in rows from row0."""
+    return (row0 + y0) * Lx + x0
+
+
 @functools.cache
 def build(scalar, nine_point: bool):
     """The neighbourhood of a node and the stencils on it, 5-point (default) or 9-point isotropic."""
