@@ -7,8 +7,8 @@
 # writer's costs on /tmp and /dev/shm; the whole CUDA test set; bench.py's rows at the defaults (bands, 128 lanes);
 # the paper scene's speed vs accuracy (~400 s in all).
 #   bash docs/results/session15-prepared/call-e.sh        (eight files under $OUT: the tool returns about eight)
-# As the second staging call of scripts/stage_site.sh (session 18: two calls; its first as it prints), carry .gpu/s2
-# and .gpu/final:
+# As the second staging call of scripts/stage_site.sh (session 18: two calls; its first as it prints), carry .gpu/s2,
+# .gpu/final and .gpu/base (session 19: d53d5fe, for the A/B after the paper runs; the same command as .gpu/final):
 #   cp .gpu/s2/* /tmp/stage/ && (cd /tmp/stage && cat site.part.0* > site.tar.xz && sha256sum -c site.sha256 &&
 #   mkdir -p /tmp/site && python3 -c "import tarfile; tarfile.open('site.tar.xz').extractall('/tmp/site')") &&
 #   bash docs/results/session15-prepared/call-e.sh
@@ -27,6 +27,11 @@ date -u
 { paper $RKL2 $LEAN; paper $RKL2 $LEAN; paper $RKL2 $FULL; paper $LEAN; paper $LEAN; TMPDIR=/dev/shm paper $RKL2 $LEAN; TMPDIR=/dev/shm paper $RKL2 $FULL; paper $FULL; } > "$OUT/run_timing.log"  # the first RKL2 and the first Heun run compile
 grep -E "^== |imports|frames handed|stepping|writer busy: append" "$OUT/run_timing.log"
 in_tree timeout 60 python scripts/run_timing.py paper --device cuda $RKL2 $LEAN --profile-start 2>&1 | grep -v "^Module" >> "$OUT/run_timing.log"
+date -u
+# session 19: sites without the wrap for patches clear of the lattice's edge (c50c360), against the tree before it
+# (.gpu/base: d53d5fe in the same layout); bench.py's steps/s, the trees alternating, into bench.log
+[ -d .gpu/base ] && OUT=/tmp/ab-out ROUNDS=2 CELLS="896 14336" STEPS=2000 timeout 150 bash scripts/gpu_ab.sh .gpu/base .gpu/final \
+  && { echo "== A/B d53d5fe (base) vs this tree (final)"; cat /tmp/ab-out/ab.log; } > "$OUT/bench.log"
 date -u
 { for d in /tmp /dev/shm; do echo "== TMPDIR=$d"; TMPDIR=$d in_tree timeout 40 python scripts/output_cost.py --repeat 10 --codecs 2>&1 | tail -2
     for lean in "" --no-stress; do TMPDIR=$d in_tree timeout 40 python scripts/output_cost.py --repeat 3 --sustained 301 $lean 2>&1 | tail -2; done; done
@@ -64,7 +69,7 @@ in_tree env WARPCELL_TEST_DEVICE=cuda timeout 200 python3 -m pytest -q -p no:cac
 echo "CUDA tests: $(tail -1 "$OUT/cuda_tests.log")"; grep -E "^(FAILED|ERROR)" "$OUT/cuda_tests.log" | head
 date -u
 { in_tree timeout 90 python scripts/bench.py --device cuda --sync-every 250 --cells 896 14336 114688 --steps 2000 --max-seconds 3
-} 2>&1 | grep -v "^Module\|^Warp\|^   " | tee "$OUT/bench.log"
+} 2>&1 | grep -v "^Module\|^Warp\|^   " | tee -a "$OUT/bench.log"
 date -u
 in_tree timeout 120 python scripts/speed_accuracy.py --device cuda --scene paper --csv "$OUT/speed_accuracy_paper_gpu.csv" \
   --plot "$OUT/speed_accuracy_paper_gpu.png" > "$OUT/speed_accuracy_paper_gpu.log" 2>&1
