@@ -5,8 +5,9 @@ Patch kernels see flat arrays: node (r, c) of cell i is element i P^2 + r P + c 
 lattice site (y, x) element y Lx + x of a lattice field. One flat index per node serves every buffer
 the node touches, so a kernel spends its instructions on the model, not on 3-d address arithmetic.
 A lane walks its nodes j = lane, lane + block, ... keeping (r, c) by additions (``next_node``), and a
-stencil's neighbours are read branch-free (a neighbour off the patch reads its own node, masked to 0),
-so the lanes of a warp never split between edge and interior code.
+stencil's neighbours are read branch-free (a neighbour off the patch is read where it lies in memory, in the
+next row or cell or in the buffer's guard, and masked to 0), so the lanes of a warp never split between edge
+and interior code.
 
 The patch kernels' builds are specialised on P and the block width (``walk``): both reach these
 functions as compile-time constants, so the compiler folds the divisions, strides, stencil offsets and
@@ -107,8 +108,11 @@ def build(scalar, nine_point: bool):
 
     @wp.func
     def masked(phi: wp.array(dtype=scalar), k: int, offset: int, inside: bool) -> scalar:
-        """phi[k + offset] where that node lies on the patch, else 0 (reading node k, which always does)."""
-        return wp.where(inside, load(phi, wp.where(inside, k + offset, k)), scalar(0.0))
+        """phi[k + offset] where that node lies on the patch, else 0. Read either way, at an immediate offset from
+        node k's address: a select of the index instead would give each neighbour an address of its own (43 more
+        instructions per node and Heun step, session 19). So the patch buffers have P + 1 unused elements before
+        and after (``warpcell.state.patch_buffer``) for the first and last cells' edge nodes."""
+        return wp.where(inside, load(phi, k + offset), scalar(0.0))
 
     @wp.func
     def neighbourhood(phi: wp.array(dtype=scalar), k: int, r: int, c: int, P: int) -> hood:

@@ -2,10 +2,33 @@
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
 import warp as wp
+
+_GUARDED = weakref.WeakValueDictionary()  # address -> a patch_buffer's patches
+
+
+def patch_buffer(N: int, P: int, scalar, device, values=None) -> wp.array:
+    """Zeroed (or ``values``) patches (N, P, P) with P + 1 unused elements before and after them in memory. The
+    stencil reads a node's neighbours without first testing whether they lie on its patch (``kernels/stencil.py``:
+    it reads them, then masks off-patch ones to 0), so the first and last cells' edge nodes read up to P + 1
+    elements past the patches: these, not whatever the allocator put there."""
+    guard = P + 1
+    whole = wp.zeros(N * P * P + 2 * guard, dtype=scalar, device=device)
+    patches = whole[guard:guard + N * P * P].reshape((N, P, P))  # a view: it keeps ``whole`` alive
+    if values is not None:
+        patches.assign(np.ascontiguousarray(values))
+    _GUARDED[patches.ptr] = patches
+    return patches
+
+
+def guarded(a: wp.array) -> bool:
+    """Whether ``a`` (or a view of it at the same address) is a ``patch_buffer``: the stepper reads no other."""
+    b = _GUARDED.get(a.ptr)
+    return b is not None and b.size == a.size and b.dtype == a.dtype
 
 
 @dataclass
@@ -37,7 +60,7 @@ class State:
         if origin.shape[1] == 2:  # one replica: row offset 0
             origin = np.concatenate([origin, np.zeros((len(origin), 1), np.int32)], axis=1)
         return cls(
-            phi=wp.array(np.ascontiguousarray(phi), dtype=scalar, device=device),
+            phi=patch_buffer(phi.shape[0], phi.shape[1], scalar, device, phi),
             theta=wp.array(np.ascontiguousarray(theta), dtype=scalar, device=device),
             origin=wp.array(np.ascontiguousarray(origin, dtype=np.int32), dtype=wp.int32, device=device),
             Lx=int(Lx),

@@ -22,7 +22,7 @@ import warp as wp
 from warpcell import cell_order
 from warpcell.kernels import checks, forces, patches, rates, tissue
 from warpcell.parameters import ModelParameters, Numerics
-from warpcell.state import State
+from warpcell.state import State, guarded, patch_buffer
 from warpcell.transfer import CAPTURE_LOCK, Deferred, HostCopies
 
 
@@ -150,7 +150,7 @@ class Workspace:
             return wp.zeros((Ly, Lx), dtype=dtype, device=device)
 
         def patches_():
-            return wp.zeros((N, P, P), dtype=scalar, device=device)
+            return patch_buffer(N, P, scalar, device)
 
         def cells(*shape):
             return wp.zeros((N, *shape), dtype=scalar, device=device)
@@ -216,7 +216,7 @@ class Stepper:
         self.coefficients = wp.array(np.tile(cell_coefficients(model), (N, 1)), dtype=scalar, device=device)
         self.replica_zeta = wp.array(np.full(replicas, model.zeta), dtype=scalar, device=device)
         if numerics.integrator == "rkl2" and not hasattr(self.ws, "phi_third"):  # k1 and a third stage buffer
-            self.ws.k1_phi, self.ws.phi_third = (wp.zeros_like(self.ws.phi_star) for _ in range(2))
+            self.ws.k1_phi, self.ws.phi_third = (patch_buffer(N, P, scalar, device) for _ in range(2))
             self.ws.k1_theta, self.ws.theta_next, self.ws.theta_third = (wp.zeros_like(self.ws.theta_star) for _ in range(3))
         self._views = {}  # id -> (array, its flat view), see flat()
         self._graphs = {}  # (steps, parity at start) -> (CUDA graph, parity after), for self._graph_state
@@ -303,6 +303,7 @@ class Stepper:
         k = kernels or self.kernels
         t, ws, m, s = k.terms, self.ws, self.model, self.scalar
         sums, shape = ws.tissue, [self.Lx, self.Ly]
+        assert guarded(phi), "the stencil reads past a patch buffer's ends: make it with state.patch_buffer"
         if not summed:
             self.launch_tissue_sums(k, phi, theta, origin)
         if t.force or t.torque:
