@@ -290,7 +290,7 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
         # need 72 registers, past the 64 that eight blocks of 128 lanes per SM allow
         if wp.static(update.pairs_nodes) and not patch_wraps(x0, y0, P, Lx, Ly):
             corner = lattice_corner(x0, y0, row0, Lx)
-            for j in range(lane, nodes, wp.static(2 * block if update.pairs_nodes else block)):
+            for j in range(lane, nodes, 2 * block):
                 pair, rb, cb = pair_of(j, r, c)
                 w, com = advance_pair(base + j, pair, r, c, rb, cb, corner + r * Lx + c, corner + rb * Lx + cb, x0, y0,
                                       w, com, phi, sums, velocity, y0_phi, prev_phi, k1_phi, ch_bulk, ch_grad,
