@@ -8,8 +8,8 @@ import functools
 import warp as wp
 
 from . import access, free_energy, stencil
-from .stencil import (cell_and_lane, lattice_corner, lattice_index, next_node, ordered_cell_and_lane, patch_node,
-                      patch_wraps, walk)
+from .stencil import (cell_and_lane, lattice_corner, lattice_index, lone_last, next_node, ordered_cell_and_lane,
+                      patch_node, patch_wraps, walk)
 from .terms import Terms, launch_bounds, module_options
 
 
@@ -27,14 +27,20 @@ def build(scalar, terms: Terms, nine_point: bool, P: int, block: int, determinis
     vec4 = wp.types.vector(length=4, dtype=scalar)
 
     @wp.func
-    def scatter_pair(velocity: wp.array(dtype=vec2), phi: wp.array(dtype=scalar), k: int, pair: bool, site_a: int,
-                     site_b: int, ux: scalar, uy: scalar):
-        """phi u into the tissue velocity at node k's site and, if ``pair``, at node k + block's."""
+    def scatter(velocity: wp.array(dtype=vec2), phi: wp.array(dtype=scalar), k: int, site: int, ux: scalar, uy: scalar):
+        """phi u into the tissue velocity at node k's site."""
+        p = load(phi, k)
+        add2(velocity, site, vec2(p * ux, p * uy))
+
+    @wp.func
+    def scatter_pair(velocity: wp.array(dtype=vec2), phi: wp.array(dtype=scalar), k: int, site_a: int, site_b: int,
+                     ux: scalar, uy: scalar):
+        """``scatter`` at nodes k and k + block, both loads before either reduction (which may alias them, so the
+        compiler keeps them in order): twice the loads in flight."""
         p_a = load(phi, k)
-        p_b = load(phi, wp.where(pair, k + block, k))
+        p_b = load(phi, k + block)
         add2(velocity, site_a, vec2(p_a * ux, p_a * uy))
-        if pair:
-            add2(velocity, site_b, vec2(p_b * ux, p_b * uy))
+        add2(velocity, site_b, vec2(p_b * ux, p_b * uy))
 
     @wp.func
     def node_terms(phi: wp.array(dtype=scalar), k: int, r: int, c: int, q: vec4, c2: scalar, s2: scalar, zeta: scalar,
@@ -116,21 +122,23 @@ def build(scalar, terms: Terms, nine_point: bool, P: int, block: int, determinis
                 uy = total[1] * inv_xi
                 r = r0
                 c = c0
-                # two nodes per iteration, both loads before either reduction (which may alias them, so the
-                # compiler keeps them in order): twice the loads in flight; a lane's last node may be alone
+                # two nodes per iteration while a lane has two left (a test per iteration and a branch cost 5 of
+                # the 22 instructions a node); a lane with an odd number of nodes ends on one (``stencil.lone_last``)
+                lone = lone_last(lane, nodes, block)
                 if patch_wraps(x0, y0, P, Lx, Ly):
-                    for j in range(lane, nodes, 2 * block):
-                        pair = j + block < nodes
+                    for j in range(lane, nodes - block, 2 * block):
                         rb, cb = next_node(r, c, dr, dc, P)
-                        scatter_pair(velocity, phi, base + j, pair, lattice_index(x0, y0, row0, r, c, Lx, Ly),
+                        scatter_pair(velocity, phi, base + j, lattice_index(x0, y0, row0, r, c, Lx, Ly),
                                      lattice_index(x0, y0, row0, rb, cb, Lx, Ly), ux, uy)
                         r, c = next_node(rb, cb, dr, dc, P)
+                    if lone >= 0:
+                        scatter(velocity, phi, base + lone, lattice_index(x0, y0, row0, r, c, Lx, Ly), ux, uy)
                 else:
                     corner = lattice_corner(x0, y0, row0, Lx)
-                    for j in range(lane, nodes, 2 * block):
-                        pair = j + block < nodes
+                    for j in range(lane, nodes - block, 2 * block):
                         rb, cb = next_node(r, c, dr, dc, P)
-                        scatter_pair(velocity, phi, base + j, pair, corner + r * Lx + c, corner + rb * Lx + cb, ux, uy)
+                        scatter_pair(velocity, phi, base + j, corner + r * Lx + c, corner + rb * Lx + cb, ux, uy)
                         r, c = next_node(rb, cb, dr, dc, P)
-
+                    if lone >= 0:
+                        scatter(velocity, phi, base + lone, corner + r * Lx + c, ux, uy)
     return force_and_torque

@@ -71,6 +71,16 @@ def next_node(r: int, c: int, dr: int, dc: int, P: int):
     return r, c
 
 
+@wp.func
+def lone_last(lane: int, nodes: int, block: int) -> int:
+    """The node a lane's walk two nodes at a time (j, j + block for j = lane, lane + 2 block, ... below
+    nodes - block) leaves over: its last, where it has an odd number of them; else -1."""
+    count = (nodes - lane + block - 1) // block  # its nodes: lane, lane + block, ... below nodes (0 for lane >= nodes)
+    if count % 2 == 1:
+        return lane + (count - 1) * block
+    return -1
+
+
 def walk(P: int, block: int):
     """The constants of a P x P patch walked by ``block`` lanes: its node count and the (row, column) of
     a lane's stride, as ``patch_node(block, P)`` would compute them."""

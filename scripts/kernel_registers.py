@@ -57,13 +57,14 @@ KINDS = {"float": ("FADD", "FMUL", "FFMA", "FSEL", "FSETP", "FMNMX", "MUFU", "HF
 
 def instruction_mix(body: list[str], lanes: int, nodes: int) -> str:
     """A loop's instructions by kind and, for a walk over a patch of ``nodes`` nodes, the nodes a lane takes per
-    iteration: the walk's counter is compared with a last start within 8 ``lanes`` of ``nodes`` and stepped by k
+    iteration: the walk's counter is compared with a last start within 9 ``lanes`` of ``nodes`` (a walk two nodes at a
+    time stops a block short of them: ``stencil.lone_last``) and stepped by k
     lanes, R = R + k lanes, or into a new register where it holds none ("" where no counter is: not a walk)."""
     mnemonics = [re.sub(r"^@!?U?P\w+\s+", "", o).split()[0].split(".")[0] for o in body]
     counts = {kind: sum(m in names for m in mnemonics) for kind, names in KINDS.items()}
     counts["memory"] = sum(m in ("LDG", "STG", "REDG", "LDS", "STS", "LDL", "STL") for m in mnemonics)
     counters = {m[1] for o in body if (m := re.search(r"ISETP\S*\s+P\d,\s+PT,\s+(R\d+)(?:\.reuse)?,\s+0x([0-9a-f]+)", o))
-                and nodes - 8 * lanes <= int(m[2], 16) < nodes}
+                and nodes - 9 * lanes <= int(m[2], 16) < nodes}
     adds = [(m[1] == m[2], int(m[3], 16) // lanes) for o in body
             if (m := re.match(r"(?:VIADD|IADD3)\s+(R\d+),\s+(R\d+),\s+0x([0-9a-f]+)", o)) and m[2] in counters
             and int(m[3], 16) % lanes == 0 and int(m[3], 16) > 0]

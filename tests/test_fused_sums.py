@@ -124,3 +124,29 @@ def test_step_after_relax_equals_fresh_run(device):
     fresh = _fresh(sim, start)
     fresh.step(5)
     _assert_same(sim, fresh)
+
+
+def _lattice_sums(sim):
+    """(sum phi^2, sum phi^4, Qxx, Qxy) per site from the cells' full-lattice fields: what the kernels scatter."""
+    f = sim.cell_fields()
+    c2, s2 = (g(2 * sim.theta)[:, None, None] for g in (np.cos, np.sin))
+    return np.stack([(f ** 2).sum(0), (f ** 4).sum(0), (f * c2).sum(0), (f * s2).sum(0)], axis=-1)
+
+
+def test_every_patch_node_reaches_the_lattice(device):
+    """Random patches, their corners as large as their centres. In a relaxed tissue the nodes a lane walks last lie
+    at a patch's edge, where phi ~ 0, so a walk that skipped them would pass the other tests. Here the tissue sums
+    (an output evaluation's, and those the rate kernel scatters for the state a step writes) and the tissue velocity
+    sum_i phi_i F_i / xi must equal NumPy's."""
+    base = warpcell.Simulation.seeded(5, 40, 36, ACTIVE, seed=3, random_angles=True, device=device, dtype="float64")
+    arrays = _copy(base)
+    arrays["phi"] = np.random.default_rng(1).random(arrays["phi"].shape)
+    sim = _fresh(base, arrays)
+    ws = sim.stepper.diagnose(sim.state)
+    np.testing.assert_allclose(ws.tissue.sums.numpy(), _lattice_sums(sim), rtol=1e-12, atol=1e-12)
+    velocity = np.einsum("iyx,ic->yxc", sim.cell_fields(), ws.force.numpy()) / sim.model.xi
+    assert np.abs(velocity).max() > 0
+    np.testing.assert_allclose(ws.tissue.velocity.numpy(), velocity, rtol=1e-12, atol=1e-12 * np.abs(velocity).max())
+    sim.stepper.step(sim.state)  # the stepper alone: random patches are no cells, and the run's health check says so
+    np.testing.assert_allclose(ws.tissue.sums.numpy(), _lattice_sums(sim), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(ws.area.numpy(), (sim.cell_fields() ** 2).sum(axis=(1, 2)), rtol=1e-12)
