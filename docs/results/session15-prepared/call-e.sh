@@ -8,7 +8,8 @@
 # the paper scene's speed vs accuracy (~400 s in all).
 #   bash docs/results/session15-prepared/call-e.sh        (eight files under $OUT: the tool returns about eight)
 # As the second staging call of scripts/stage_site.sh (session 18: two calls; its first as it prints), carry .gpu/s2,
-# .gpu/final and .gpu/base (session 19: d53d5fe, for the A/B after the paper runs; the same command as .gpu/final):
+# .gpu/final, .gpu/base and .gpu/tail (session 19, for the A/B after the paper runs: d53d5fe and the branch
+# tail-pairs, each made as .gpu/final is, from its own commit):
 #   cp .gpu/s2/* /tmp/stage/ && (cd /tmp/stage && cat site.part.0* > site.tar.xz && sha256sum -c site.sha256 &&
 #   mkdir -p /tmp/site && python3 -c "import tarfile; tarfile.open('site.tar.xz').extractall('/tmp/site')") &&
 #   bash docs/results/session15-prepared/call-e.sh
@@ -28,10 +29,14 @@ date -u
 grep -E "^== |imports|frames handed|stepping|writer busy: append" "$OUT/run_timing.log"
 in_tree timeout 60 python scripts/run_timing.py paper --device cuda $RKL2 $LEAN --profile-start 2>&1 | grep -v "^Module" >> "$OUT/run_timing.log"
 date -u
-# session 19: sites without the wrap for patches clear of the lattice's edge (c50c360), against the tree before it
-# (.gpu/base: d53d5fe in the same layout); bench.py's steps/s, the trees alternating, into bench.log
-[ -d .gpu/base ] && OUT=/tmp/ab-out ROUNDS=2 CELLS="896 14336" STEPS=2000 timeout 150 bash scripts/gpu_ab.sh .gpu/base .gpu/final \
-  && { echo "== A/B d53d5fe (base) vs this tree (final)"; cat /tmp/ab-out/ab.log; } > "$OUT/bench.log"
+# session 19: the kernels with fewer instructions per node (main, .gpu/final) against the tree before them (.gpu/base:
+# d53d5fe) and the trial branch tail-pairs (.gpu/tail: rate kernels bounded to 64 registers), each in the installed
+# layout; the trial's CUDA tests first; bench.py's steps/s, the trees alternating, into bench.log
+[ -d .gpu/base ] && OUT=/tmp/ab-out ROUNDS=2 CELLS="896 14336" STEPS=2000 TESTS=$([ -d .gpu/tail ] && echo tail) \
+  CUDA_TESTS="tests/test_reference.py tests/test_fused_sums.py tests/test_state.py" timeout 240 \
+  bash scripts/gpu_ab.sh .gpu/base .gpu/final $([ -d .gpu/tail ] && echo .gpu/tail) \
+  ; { echo "== A/B d53d5fe (base), main (final), tail-pairs (tail)"; cat /tmp/ab-out/ab.log
+      tail -3 /tmp/ab-out/cuda_tests_tail.log 2>/dev/null; } > "$OUT/bench.log"
 date -u
 { for d in /tmp /dev/shm; do echo "== TMPDIR=$d"; TMPDIR=$d in_tree timeout 40 python scripts/output_cost.py --repeat 10 --codecs 2>&1 | tail -2
     for lean in "" --no-stress; do TMPDIR=$d in_tree timeout 40 python scripts/output_cost.py --repeat 3 --sustained 301 $lean 2>&1 | tail -2; done; done
