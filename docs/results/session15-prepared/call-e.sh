@@ -8,8 +8,12 @@
 # the paper scene's speed vs accuracy (~400 s in all).
 #   bash docs/results/session15-prepared/call-e.sh        (eight files under $OUT: the tool returns about eight)
 # As the second staging call of scripts/stage_site.sh (session 18: two calls; its first as it prints), carry .gpu/s2,
-# .gpu/final, .gpu/base and .gpu/tail (session 19, for the A/B after the paper runs: d53d5fe and the branch
-# tail-pairs, each made as .gpu/final is, from its own commit):
+# .gpu/final, .gpu/base and .gpu/tail (session 19, for the A/B after the paper runs). Make the three trees with
+#   for t in final:HEAD base:d53d5fe tail:HEAD; do d=.gpu/${t%%:*}; rm -rf $d; mkdir -p $d
+#     git archive ${t##*:} warpcell kernels tests scripts pyproject.toml | tar -x -C $d; done
+#   (cd .gpu/tail && git apply ../../docs/results/session19-prepared/tail-pairs.patch)
+#   for d in final base tail; do cp -r .gpu/$d/kernels .gpu/$d/warpcell/kernels; done
+# then the second call's command is:
 #   cp .gpu/s2/* /tmp/stage/ && (cd /tmp/stage && cat site.part.0* > site.tar.xz && sha256sum -c site.sha256 &&
 #   mkdir -p /tmp/site && python3 -c "import tarfile; tarfile.open('site.tar.xz').extractall('/tmp/site')") &&
 #   bash docs/results/session15-prepared/call-e.sh
