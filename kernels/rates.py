@@ -152,6 +152,27 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
         return pair, wp.where(pair, rb, r), wp.where(pair, cb, c)
 
     @wp.func
+    def node_inputs(k: int, r: int, c: int, site: int, phi: wp.array(dtype=scalar), sums: wp.array(dtype=vec4),
+                    velocity: wp.array(dtype=vec2), y0_phi: wp.array(dtype=scalar), prev_phi: wp.array(dtype=scalar),
+                    k1_phi: wp.array(dtype=scalar)):
+        """What node k = (r, c) at lattice ``site`` reads: its stencil neighbourhood, the tissue's sum phi^2 and
+        velocity there, and y0, RKL2's Y_{j-2} and k1 at the node (zero where the update reads none)."""
+        hood = neighbourhood(phi, k, r, c, P)
+        s2 = load4(sums, site)[0]
+        v = vec2()
+        if wp.static(spins):
+            v = load2(velocity, site)
+        y0 = scalar(0.0)
+        if wp.static(update == Update.CORRECT or update.recurs):
+            y0 = load(y0_phi, k)
+        prev = scalar(0.0)
+        k1 = scalar(0.0)
+        if wp.static(update.recurs):
+            prev = load(prev_phi, k)
+            k1 = load(k1_phi, k)
+        return hood, s2, v, y0, prev, k1
+
+    @wp.func
     def advance_pair(ka: int, pair: bool, r: int, c: int, rb: int, cb: int, site_a: int, site_b: int, x0: int, y0: int,
                      w: scalar, com: vec4, phi: wp.array(dtype=scalar), sums: wp.array(dtype=vec4),
                      velocity: wp.array(dtype=vec2), y0_phi: wp.array(dtype=scalar), prev_phi: wp.array(dtype=scalar),
@@ -164,33 +185,11 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
         loads alone leave the warps waiting on memory: docs/BENCHMARKS.md session 8), then each node's rate and
         update (``advance_node``); returns omega and the centre-of-mass sums with theirs added."""
         kb = wp.where(pair, ka + block, ka)  # a lone last node reads its own again, not past the patch
-        hood_a = neighbourhood(phi, ka, r, c, P)
-        s2_a = load4(sums, site_a)[0]
-        v_a = vec2()
-        if wp.static(spins):
-            v_a = load2(velocity, site_a)
-        y0_a = scalar(0.0)
-        if wp.static(update == Update.CORRECT or update.recurs):
-            y0_a = load(y0_phi, ka)
-        prev_a = scalar(0.0)
-        k1_a = scalar(0.0)
-        if wp.static(update.recurs):
-            prev_a = load(prev_phi, ka)
-            k1_a = load(k1_phi, ka)
+        hood_a, s2_a, v_a, y0_a, prev_a, k1_a = node_inputs(ka, r, c, site_a, phi, sums, velocity, y0_phi, prev_phi,
+                                                            k1_phi)
         if wp.static(update.pairs_nodes):
-            hood_b = neighbourhood(phi, kb, rb, cb, P)
-            s2_b = load4(sums, site_b)[0]
-            v_b = vec2()
-            if wp.static(spins):
-                v_b = load2(velocity, site_b)
-            y0_b = scalar(0.0)
-            if wp.static(update == Update.CORRECT or update.recurs):
-                y0_b = load(y0_phi, kb)
-            prev_b = scalar(0.0)
-            k1_b = scalar(0.0)
-            if wp.static(update.recurs):
-                prev_b = load(prev_phi, kb)
-                k1_b = load(k1_phi, kb)
+            hood_b, s2_b, v_b, y0_b, prev_b, k1_b = node_inputs(kb, rb, cb, site_b, phi, sums, velocity, y0_phi,
+                                                                prev_phi, k1_phi)
         dw, dcom = advance_node(ka, x0 + c, y0 + r, hood_a[0], laplacian(hood_a), gradient(hood_a), s2_a, v_a, y0_a,
                                 prev_a, k1_a, ch_bulk, ch_grad, area_term, rep_coef, ux, uy, h, recurrence, trig_x,
                                 trig_y, rate_phi, out_phi, moved_phi)
