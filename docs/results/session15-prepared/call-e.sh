@@ -11,7 +11,7 @@
 # .gpu/final, .gpu/base and .gpu/tail (session 19, for the A/B after the paper runs). Make the three trees with
 #   for t in final:HEAD base:d53d5fe tail:HEAD; do d=.gpu/${t%%:*}; rm -rf $d; mkdir -p $d
 #     git archive ${t##*:} warpcell kernels tests scripts pyproject.toml | tar -x -C $d; done
-#   (cd .gpu/tail && git apply ../../docs/results/session19-prepared/tail-pairs.patch)
+#   patch -s -d .gpu/tail -p1 < docs/results/session19-prepared/tail-pairs.patch  # (git apply in a subfolder of the repository skips it silently)
 #   for d in final base tail; do cp -r .gpu/$d/kernels .gpu/$d/warpcell/kernels; done
 # then the second call's command is:
 #   cp .gpu/s2/* /tmp/stage/ && (cd /tmp/stage && cat site.part.0* > site.tar.xz && sha256sum -c site.sha256 &&
