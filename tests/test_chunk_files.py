@@ -65,13 +65,15 @@ def test_arrays_in_other_codecs_are_written_through_zarr(tmp_path):
     slash = {"name": "default", "configuration": {"separator": "/"}}
     dot = {"name": "default", "configuration": {"separator": "."}}
     cases = {
-        "ours": (True, dict(compressors=zstd1, chunks=(1, 4), chunk_key_encoding=slash)),
+        "ours": (True, dict(compressors=zstd1, chunks=(1, 4), chunk_key_encoding=dot)),
+        "format_1": (True, dict(compressors=zstd1, chunks=(1, 4), chunk_key_encoding=slash)),
         "level3": (False, dict(compressors=zarr.codecs.ZstdCodec(level=3, checksum=True), chunks=(1, 4),
-                               chunk_key_encoding=slash)),
-        "blosc": (False, dict(compressors=zarr.codecs.BloscCodec(), chunks=(1, 4), chunk_key_encoding=slash)),
-        "two_frames": (False, dict(compressors=zstd1, chunks=(2, 4), chunk_key_encoding=slash)),
-        "dots": (False, dict(compressors=zstd1, chunks=(1, 4), chunk_key_encoding=dot)),
-        "big_endian": (False, dict(compressors=zstd1, chunks=(1, 4), chunk_key_encoding=slash,
+                               chunk_key_encoding=dot)),
+        "blosc": (False, dict(compressors=zarr.codecs.BloscCodec(), chunks=(1, 4), chunk_key_encoding=dot)),
+        "two_frames": (False, dict(compressors=zstd1, chunks=(2, 4), chunk_key_encoding=dot)),
+        "v2_keys": (False, dict(compressors=zstd1, chunks=(1, 4),
+                                chunk_key_encoding={"name": "v2", "configuration": {"separator": "."}})),
+        "big_endian": (False, dict(compressors=zstd1, chunks=(1, 4), chunk_key_encoding=dot,
                                    serializer=zarr.codecs.BytesCodec(endian="big"))),
     }
     for name, (expected, kw) in cases.items():

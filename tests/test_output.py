@@ -70,8 +70,8 @@ def test_a_failed_frame_write_is_raised_in_the_simulation_thread(tmp_path):
     store = tmp_path / "run.zarr"
     sim = driver.start(scene, str(store))
     sim.flush_outputs()  # the writer process has opened the store
-    shutil.rmtree(store / "phi_sum" / "c")
-    (store / "phi_sum" / "c").write_text("not a directory")  # the next chunk cannot be stored
+    shutil.rmtree(store / "phi_sum")
+    (store / "phi_sum").write_text("not a directory")  # the next chunk cannot be stored
     with pytest.raises(OSError):
         driver.run_to_end(sim, scene)
     assert np.isfinite(sim.time)

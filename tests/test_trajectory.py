@@ -16,7 +16,7 @@ from test_checkpoint import tree_hash
 from traj_kill import LX, LY, N, REPO, check_frames, frame
 from warpcell import trajectory
 from warpcell.errors import StoreError
-from warpcell.trajectory import TrajectoryWriter, open_trajectory
+from warpcell.trajectory import FORMAT_VERSION, TrajectoryWriter, open_trajectory
 
 
 def array_lengths(store):
@@ -34,6 +34,35 @@ def make(path, n, **kw):
     return w
 
 
+def test_chunk_files_lie_in_their_arrays_directory(tmp_path):
+    """Format 2: frame i of an array is the file c.i.0... beside its zarr.json, so storing a frame makes no
+    directory (format 1's directory per array and frame made its file writes 2.5 times slower, session 19)."""
+    p = tmp_path / "store"
+    make(p, 3)
+    assert sorted(f.name for f in (p / "phi_sum").iterdir()) == ["c.0.0.0", "c.1.0.0", "c.2.0.0", "zarr.json"]
+    assert sorted(f.name for f in (p / "cell_x").iterdir()) == ["c.0.0", "c.1.0", "c.2.0", "zarr.json"]
+    assert sorted(f.name for f in (p / "time").iterdir()) == ["c.0", "c.1", "c.2", "zarr.json"]
+
+
+def test_a_format_1_store_is_read_and_appended_to(tmp_path, monkeypatch):
+    """A store from before format 2 (a directory per frame: c/i/0/0) is read, and a resumed run appends to it in
+    its own layout."""
+    p = tmp_path / "store"
+    with monkeypatch.context() as m:
+        m.setattr(trajectory, "_CKE", {"name": "default", "configuration": {"separator": "/"}})
+        m.setattr(trajectory, "FORMAT_VERSION", 1)
+        make(p, 2).close()
+    assert (p / "phi_sum" / "c" / "1" / "0" / "0").is_file()
+    w = TrajectoryWriter.open(p)
+    for k in (2, 3):
+        assert w.append(*frame(k)) == k
+    w.close()
+    assert (p / "phi_sum" / "c" / "3" / "0" / "0").is_file() and not list((p / "phi_sum").glob("c.*"))
+    t = open_trajectory(p, verify=True)
+    assert len(t) == 4 and t.attrs["format_version"] == 1
+    check_frames(t)
+
+
 def test_round_trip(tmp_path):
     p = tmp_path / "store"
     w = make(p, 4)
@@ -41,7 +70,7 @@ def test_round_trip(tmp_path):
     t = open_trajectory(p, verify=True)
     assert len(t) == 4 and t.Lx == LX and t.Ly == LY and t.N == N
     assert t.scene == {"model": {"zeta": 0.02}} and t.attrs["note"] == "x"
-    assert t.attrs["format"] == "warpcell-trajectory" and t.attrs["format_version"] == 1
+    assert t.attrs["format"] == "warpcell-trajectory" and t.attrs["format_version"] == 2
     assert t.attrs["warpcell_version"]
     np.testing.assert_array_equal(t.time, [0.0, 2.5, 5.0, 7.5])
     np.testing.assert_array_equal(t.step, [3, 13, 23, 33])
@@ -204,6 +233,10 @@ def test_xarray_open(tmp_path):
 
 
 def _chunk(p, name, i=1):
+    """Frame i's chunk file of array ``name``: c.<i>.0... (format 2) or c/<i>/0... (format 1)."""
+    flat = sorted([*(p / name).glob(f"c.{i}"), *(p / name).glob(f"c.{i}.*")])
+    if flat:
+        return str(flat[0])
     d = p / name / "c" / str(i)
     if d.is_file():
         return str(d)
@@ -255,7 +288,7 @@ BAD_OPEN = {
     "foreign_zarr": (_foreign, "not a warpcell trajectory"),
     "zarr_v2_only": (_v2_zarr, "not a zarr v3"),
     "checkpoint_not_trajectory": (_checkpoint_dir, "warpcell checkpoint"),
-    "newer_format": (lambda p: _root_attrs(p, lambda a: a.__setitem__("format_version", 2)), "newer"),
+    "newer_format": (lambda p: _root_attrs(p, lambda a: a.__setitem__("format_version", FORMAT_VERSION + 1)), "newer"),
     "frames_complete_garbled": (lambda p: _root_attrs(p, lambda a: a.__setitem__("frames_complete", "many")), "corrupt"),
     "frames_complete_too_big": (lambda p: _root_attrs(p, lambda a: a.__setitem__("frames_complete", 9)), "frames_complete"),
     "truncated_root_metadata": (lambda p: _truncate(p / "zarr.json"), "corrupt"),

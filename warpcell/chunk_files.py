@@ -23,12 +23,34 @@ CODECS = [{"name": "bytes", "configuration": {"endian": "little"}},
           {"name": "zstd", "configuration": {"level": 1, "checksum": True}}]
 
 
+# zarr's "default" chunk keys: "c.i.0.0" since format 2, every chunk in its array's directory, and "c/i/0/0" in
+# format 1, where each frame's chunk made a directory of its own: writing a lean frame's 18 files on eight threads
+# took 4.5 ms that way and 1.8 ms flat (docs/BENCHMARKS.md, session 19)
+SEPARATORS = (".", "/")
+
+
+def chunk_separator(array) -> str | None:
+    """The separator of ``array``'s "default" chunk keys (zarr v3 metadata), None for any other key encoding."""
+    try:
+        encoding = array.metadata.chunk_key_encoding.to_dict()
+    except AttributeError:  # another metadata version
+        return None
+    if encoding.get("name") != "default":
+        return None
+    return encoding.get("configuration", {}).get("separator", "/")
+
+
+def chunk_file(root: str, name: str, i: int, ndim: int, separator: str) -> str:
+    """The file of frame i's chunk, (i, 0, ...), of array ``name`` in the store at ``root``."""
+    return os.path.join(root, name, separator.join(["c", str(i), *["0"] * (ndim - 1)]))
+
+
 def writable_directly(array) -> bool:
-    """Whether frame i of ``array`` is exactly one chunk file ``c/i/0...`` in the codecs above."""
+    """Whether frame i of ``array`` is exactly one chunk file (``chunk_file``) in the codecs above."""
     m = array.metadata
     try:
         return ([c.to_dict() for c in m.codecs] == CODECS
-                and m.chunk_key_encoding.to_dict() == {"name": "default", "configuration": {"separator": "/"}}
+                and chunk_separator(array) in SEPARATORS
                 and tuple(m.chunk_grid.chunk_shape) == (1, *array.shape[1:])
                 and array.dtype.byteorder in "<=|")
     except AttributeError:  # another metadata version or chunk grid
@@ -58,6 +80,7 @@ class FrameChunks:
         self.root = root
         self.dtypes = {name: a.dtype.newbyteorder("<") for name, a in arrays.items()}
         self.ndims = {name: a.ndim for name, a in arrays.items()}
+        self.separators = {name: chunk_separator(a) for name, a in arrays.items()}
         zstd = CODECS[1]["configuration"]
         self._codec = numcodecs.Zstd(level=zstd["level"], checksum=zstd["checksum"])
         self._threads = threads or min(8, os.cpu_count() or 1)
@@ -65,7 +88,7 @@ class FrameChunks:
         # the store and hands it to a writer process never starts one)
 
     def chunk_path(self, name: str, i: int) -> str:
-        return os.path.join(self.root, name, "c", str(i), *["0"] * (self.ndims[name] - 1))
+        return chunk_file(self.root, name, i, self.ndims[name], self.separators[name])
 
     def write(self, i: int, values: dict[str, np.ndarray]) -> None:
         """Store every array's frame i (each value shaped like one frame), all at once; re-raises the
@@ -82,7 +105,8 @@ class FrameChunks:
         data = np.ascontiguousarray(value, dtype=self.dtypes[name])
         encoded = self._codec.encode(data.reshape(-1))
         path = self.chunk_path(name, i)
-        os.makedirs(os.path.dirname(path), exist_ok=True)
+        if self.separators[name] == "/":  # format 1: a directory per frame
+            os.makedirs(os.path.dirname(path), exist_ok=True)
         replace_file(path, encoded)
 
     def close(self) -> None:

@@ -12,6 +12,9 @@ Layout of a STORE directory (a zarr v3 group; see docs/FORMAT.md)::
     cell_<name> (T, N)  dtype    dims (time, cell)     chunk (1, N)        e.g. cell_x, cell_area
     checkpoints/              (not a zarr node; see warpcell.checkpoint)
 
+Chunk keys are ``c.<frame>.0.0`` in the array's directory (format 2; format 1's ``c/<frame>/0/0``, a directory
+per frame, is still read and appended to).
+
 Per-cell arrays carry the prefix ``cell_`` (``x``, ``y``, ``vx``, ``vy`` would clash with the
 lattice dimensions and fields). ``xarray.open_zarr(STORE, consolidated=False)`` opens the whole
 store as one dataset with dims ``time, y, x, cell``.
@@ -41,7 +44,7 @@ from typing import Any, Iterable
 import numpy as np
 
 from . import __version__
-from .chunk_files import FrameChunks, replace_file, writable_directly
+from .chunk_files import FrameChunks, chunk_file, chunk_separator, replace_file, writable_directly
 from .errors import StoreError
 
 __all__ = [
@@ -57,14 +60,14 @@ __all__ = [
 ]
 
 FORMAT = "warpcell-trajectory"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # 2: chunk keys c.<frame>.0.0 (chunk_files.SEPARATORS); 1 (c/<frame>/0/0) is read and appended too
 FIELD_NAMES = ("phi_sum", "Qxx", "Qxy", "vx", "vy", "pressure", "sigma_xx", "sigma_xy", "sigma_yy")
 STRESS_FIELDS = ("sigma_xx", "sigma_xy", "sigma_yy")  # -P - zeta Qxx, -zeta Qxy, -P + zeta Qxx (scene: output.stress)
 CELL_NAMES = ("x", "y", "area", "theta", "vx", "vy", "Fx", "Fy", "tau", "omega")
 CELL_PREFIX = "cell_"
 _RESERVED = {"format", "format_version", "warpcell_version", "Lx", "Ly", "N", "dtype",
              "field_names", "cell_names", "frames_complete"}
-_CKE = {"name": "default", "configuration": {"separator": "/"}}
+_CKE = {"name": "default", "configuration": {"separator": "."}}
 
 
 def sync(coroutine):
@@ -388,10 +391,10 @@ class TrajectoryWriter:
         if self._fsync:
             for name, a in self._arrays.items():
                 if name in data:
-                    base = os.path.join(self.path, name)
-                    _fsync(os.path.join(base, "zarr.json"))
-                    _fsync(os.path.join(base, "c", str(i), *(["0"] * (a.ndim - 1))))
-                    _fsync(os.path.join(base, "c", str(i)))
+                    chunk = chunk_file(self.path, name, i, a.ndim, chunk_separator(a))
+                    _fsync(os.path.join(self.path, name, "zarr.json"))
+                    _fsync(chunk)
+                    _fsync(os.path.dirname(chunk))
         self._commit(i + 1)
         if self._fsync:
             _fsync(os.path.join(self.path, "zarr.json"))
@@ -454,7 +457,7 @@ class Trajectory:
         idx = np.arange(self.n_frames)[frames]
         a = self._arrays[name]
         for i in np.atleast_1d(idx):
-            chunk = os.path.join(self.path, name, "c", str(int(i)), *(["0"] * (a.ndim - 1)))
+            chunk = chunk_file(self.path, name, int(i), a.ndim, chunk_separator(a) or "/")
             if not os.path.isfile(chunk):
                 raise StoreError(f"{self.path}: frame {int(i)} of '{name}' is missing (chunk file deleted)")
         try:
