@@ -44,6 +44,22 @@ def test_chunk_files_lie_in_their_arrays_directory(tmp_path):
     assert sorted(f.name for f in (p / "time").iterdir()) == ["c.0", "c.1", "c.2", "zarr.json"]
 
 
+@pytest.mark.parametrize("separator", [".", "/"])
+def test_fsync_finds_every_frames_files(tmp_path, monkeypatch, separator):
+    """``fsync=True`` syncs each frame's chunk files and their directory (format 2, and format 1's layout) before
+    the commit: every path it syncs exists."""
+    synced = []
+    monkeypatch.setattr(trajectory, "_CKE", {"name": "default", "configuration": {"separator": separator}})
+    monkeypatch.setattr(trajectory, "_fsync", synced.append)
+    p = tmp_path / "store"
+    make(p, 2, fsync=True).close()
+    assert all(os.path.exists(s) for s in synced)
+    chunks = {s for s in synced if os.path.isfile(s) and os.path.basename(s) != "zarr.json"}
+    assert len(chunks) == 2 * 21  # every array's chunk of both frames
+    assert {os.path.dirname(c) for c in chunks} <= set(synced)  # and the directories that name them
+    check_frames(open_trajectory(p, verify=True))
+
+
 def test_a_format_1_store_is_read_and_appended_to(tmp_path, monkeypatch):
     """A store from before format 2 (a directory per frame: c/i/0/0) is read, and a resumed run appends to it in
     its own layout."""

@@ -391,7 +391,7 @@ class TrajectoryWriter:
         if self._fsync:
             for name, a in self._arrays.items():
                 if name in data:
-                    chunk = chunk_file(self.path, name, i, a.ndim, chunk_separator(a))
+                    chunk = chunk_file(self.path, name, i, a.ndim, chunk_separator(a) or "/")
                     _fsync(os.path.join(self.path, name, "zarr.json"))
                     _fsync(chunk)
                     _fsync(os.path.dirname(chunk))
