@@ -122,8 +122,9 @@ def build(scalar, terms: Terms, nine_point: bool, P: int, block: int, determinis
                 uy = total[1] * inv_xi
                 r = r0
                 c = c0
-                # two nodes per iteration while a lane has two left (a test per iteration and a branch cost 5 of
-                # the 22 instructions a node); a lane with an odd number of nodes ends on one (``stencil.lone_last``)
+                # two nodes per iteration while a lane has two left (a partner test per iteration and its branch
+                # cost 4 of a node's 17 instructions); a lane with an odd number of nodes ends on one
+                # (``stencil.lone_last``)
                 lone = lone_last(lane, nodes, block)
                 if patch_wraps(x0, y0, P, Lx, Ly):
                     for j in range(lane, nodes - block, 2 * block):
@@ -141,4 +142,5 @@ def build(scalar, terms: Terms, nine_point: bool, P: int, block: int, determinis
                         r, c = next_node(rb, cb, dr, dc, P)
                     if lone >= 0:
                         scatter(velocity, phi, base + lone, corner + r * Lx + c, ux, uy)
+
     return force_and_torque

@@ -184,10 +184,10 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
         both before any store (the stores may alias the loads, so the compiler keeps them in order, and one node's
         loads alone leave the warps waiting on memory: docs/BENCHMARKS.md session 8), then each node's rate and
         update (``advance_node``); returns omega and the centre-of-mass sums with theirs added."""
-        kb = wp.where(pair, ka + block, ka)  # a lone last node reads its own again, not past the patch
         hood_a, s2_a, v_a, y0_a, prev_a, k1_a = node_inputs(ka, r, c, site_a, phi, sums, velocity, y0_phi, prev_phi,
                                                             k1_phi)
         if wp.static(update.pairs_nodes):
+            kb = wp.where(pair, ka + block, ka)  # a lone last node reads its own again, not past the patch
             hood_b, s2_b, v_b, y0_b, prev_b, k1_b = node_inputs(kb, rb, cb, site_b, phi, sums, velocity, y0_phi,
                                                                 prev_phi, k1_phi)
         dw, dcom = advance_node(ka, x0 + c, y0 + r, hood_a[0], laplacian(hood_a), gradient(hood_a), s2_a, v_a, y0_a,

@@ -456,8 +456,9 @@ class Trajectory:
     def _read(self, name: str, frames) -> np.ndarray:
         idx = np.arange(self.n_frames)[frames]
         a = self._arrays[name]
+        separator = chunk_separator(a) or "/"
         for i in np.atleast_1d(idx):
-            chunk = chunk_file(self.path, name, int(i), a.ndim, chunk_separator(a) or "/")
+            chunk = chunk_file(self.path, name, int(i), a.ndim, separator)
             if not os.path.isfile(chunk):
                 raise StoreError(f"{self.path}: frame {int(i)} of '{name}' is missing (chunk file deleted)")
         try:
