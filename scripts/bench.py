@@ -1,5 +1,6 @@
 """Throughput of the stepper: steps/s, evaluations/s and patch-node evaluations/s for N cells at the
-paper's density (896 cells on 400 x 400), with the achieved bandwidth beside the card's copy bandwidth.
+paper's density (896 cells on 400 x 400), with the achieved bandwidth beside the card's copy bandwidth, counted
+by the floor's bytes and by those the kernels' data flow needs at the least.
 
     python scripts/bench.py --device cuda --cells 896 14336 100352 --csv out/bench.csv
 """
@@ -21,6 +22,7 @@ import warpcell  # noqa: E402
 import warpcell.cell_order  # noqa: E402
 import warpcell.stepper  # noqa: E402
 from warpcell.device import resolve_device  # noqa: E402
+from warpcell.kernels.rates import Update  # noqa: E402
 from warpcell.scene import load_preset  # noqa: E402
 
 DEFAULT_BLOCK = warpcell.stepper.CUDA_CELL_BLOCK
@@ -79,6 +81,32 @@ def min_bytes_per_step(N, P, L, itemsize, evaluations) -> float:
     return evaluations * itemsize * (2 * N * P * P + 2 * 6 * L * L)
 
 
+def step_updates(integrator: str, stages: int) -> list[Update]:
+    """The rate kernels' updates of one step, in order (``Stepper._launch_step``)."""
+    if integrator == "heun":
+        return [Update.PREDICT, Update.CORRECT]
+    if integrator == "euler":
+        return [Update.EULER]
+    return [Update.STAGE] + [Update.LEGENDRE] * (stages - 2) + [Update.LEGENDRE_LAST]
+
+
+def patch_passes(update: Update) -> int:
+    """Passes over the patch buffers that an evaluation ending in ``update`` needs at the least. Its input is read
+    twice, by the force kernel and by the rate kernel: the rate waits for every cell's force, because theta's rate
+    needs omega_i, a sum over the tissue velocity. The update reads Heun's y0, or RKL2's y0, Y_{j-2} and k1, and it
+    writes the new state and RKL2's k1 (docs/BENCHMARKS.md, "Where things stand")."""
+    reads = 2 + (update is Update.CORRECT) + 3 * update.recurs
+    return reads + update.fills + update.stores_rate
+
+
+def dataflow_bytes_per_step(N, P, L, itemsize, integrator, stages) -> float:
+    """``min_bytes_per_step`` with the patch buffers passed as often as the data flow needs (``patch_passes``):
+    the ceiling for kernels of this design, beside the floor's."""
+    updates = step_updates(integrator, stages)
+    passes = sum(patch_passes(u) for u in updates)
+    return itemsize * (passes * N * P * P + len(updates) * 2 * 6 * L * L)
+
+
 def kernel_profile(sim, steps: int = 5) -> None:
     """GPU time per kernel over a few steps launched one by one (no graph), largest first."""
     wp.synchronize_device(sim.device)
@@ -133,13 +161,16 @@ def bench(n_cells: int, device: str, steps: int, precision: str, integrator: str
     P = sim.state.patch
     evals = {"heun": 2, "euler": 1}.get(integrator, sim.numerics.stages)  # rkl2: its stages
     sps = steps / elapsed
-    nbytes = min_bytes_per_step(n_cells, P, L, 4 if precision == "float32" else 8, evals)
+    itemsize = 4 if precision == "float32" else 8
+    nbytes = min_bytes_per_step(n_cells, P, L, itemsize, evals)
+    flow = dataflow_bytes_per_step(n_cells, P, L, itemsize, integrator, sim.numerics.stages)
     return dict(cells=n_cells, L=L, P=P, init=init, device=str(sim.device), precision=precision, integrator=integrator,
                 block=sim.stepper.block, lanes=format_lanes(lanes if sim.device.is_cuda else None),
                 min_blocks=min_blocks, deterministic=deterministic, ordered=sim.stepper.ordered,
                 steps=steps, seconds=elapsed, steps_per_s=sps, evals_per_s=sps * evals,
                 node_evals_per_s=sps * evals * n_cells * P * P, min_GB_per_step=nbytes / 1e9,
-                achieved_GBps=nbytes * sps / 1e9, time_units_per_s=sps * sim.numerics.dt)
+                achieved_GBps=nbytes * sps / 1e9, dataflow_GB_per_step=flow / 1e9, dataflow_GBps=flow * sps / 1e9,
+                time_units_per_s=sps * sim.numerics.dt)
 
 
 def parse_lanes(text: str) -> dict[str, int]:
@@ -216,10 +247,11 @@ def main(argv=None):
             r = bench(n, args.device, args.steps, args.precision, args.integrator, mode, det, args.profile, args.max_seconds,
                       args.patch, args.sync_every, mb, lanes, order)
             r["roofline_fraction"] = r["achieved_GBps"] * 1e9 / bw
+            r["dataflow_fraction"] = r["dataflow_GBps"] * 1e9 / bw
             rows.append(r)
             print(f"N={r['cells']:>8} L={r['L']:>6} P={r['P']} block={r['block']} lanes={r['lanes']} ordered={int(r['ordered'])} min-blocks={r['min_blocks']} det={int(r['deterministic'])} steps/s={r['steps_per_s']:10.1f} "
                   f"node-evals/s={r['node_evals_per_s']:.3e} GB/s={r['achieved_GBps']:8.1f} "
-                  f"({100 * r['roofline_fraction']:.1f}% of copy) time-units/s={r['time_units_per_s']:.1f}", flush=True)
+                  f"({100 * r['roofline_fraction']:.1f}% of copy; {100 * r['dataflow_fraction']:.1f}% by the data flow's bytes) time-units/s={r['time_units_per_s']:.1f}", flush=True)
     if args.replicas:
         r = bench_replicas(args.replicas, args.device, args.steps, args.precision, args.integrator)
         print(f"replicas={r['replicas']} alone {r['alone_replica_steps_per_s']:.1f} replica-steps/s, batched "
