@@ -159,7 +159,7 @@ def bench(n_cells: int, device: str, steps: int, precision: str, integrator: str
     if profile and sim.device.is_cuda:
         kernel_profile(sim)
     P = sim.state.patch
-    evals = {"heun": 2, "euler": 1}.get(integrator, sim.numerics.stages)  # rkl2: its stages
+    evals = len(step_updates(integrator, sim.numerics.stages))  # rkl2: its stages
     sps = steps / elapsed
     itemsize = 4 if precision == "float32" else 8
     nbytes = min_bytes_per_step(n_cells, P, L, itemsize, evals)
