@@ -94,6 +94,12 @@ def make_config(s: dict, replica: int, **model) -> dict:
                 width=s["width"], device=s["device"], seed=s["seed"] + replica, replica=replica, model=m)
 
 
+def sweep_configs(s: dict) -> list[dict]:
+    """Every (γ, ±ζ, replica) run of settings ``s``: the sweep of Figs 5-7, in the order their tables list it."""
+    return [make_config(s, r, zeta=sign * z, gamma=g)
+            for g in s["gammas"] for z in s["zetas"] for sign in (+1, -1) for r in range(s["replicas"])]
+
+
 def build(cfg: dict):
     """Seeded, relaxed simulation of one configuration (clock at 0)."""
     from warpcell import Simulation

@@ -46,8 +46,7 @@ def main(argv=None):
     s = common.settings(args, OVERRIDES)
     out = common.outdir(s)
     print(common.describe(s))
-    configs = [common.make_config(s, r, zeta=sign * z, gamma=g)
-               for g in s["gammas"] for z in s["zetas"] for sign in (+1, -1) for r in range(s["replicas"])]
+    configs = common.sweep_configs(s)
     res = common.run_sweep(configs, sample, s["jobs"])
 
     rows, hists = [], {}

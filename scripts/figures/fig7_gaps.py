@@ -45,15 +45,11 @@ def main(argv=None):
     out = common.outdir(s)
     print(common.describe(s))
     zmin, zmax = min(s["zetas"]), max(s["zetas"])
-    configs = []
-    for g in s["gammas"]:
-        for z in s["zetas"]:
-            for sign in (+1, -1):
-                for r in range(s["replicas"]):
-                    c = common.make_config(s, r, zeta=sign * z, gamma=g)
-                    c["keep_cells"] = (r == 0 and sign > 0 and z in (zmin, zmax) and g == s["gammas"][0]
-                                       and s["N"] * s["L"] ** 2 <= 2e7)
-                    configs.append(c)
+    configs = common.sweep_configs(s)
+    for c in configs:
+        m = c["model"]
+        c["keep_cells"] = (c["replica"] == 0 and m["zeta"] in (zmin, zmax) and m["gamma"] == s["gammas"][0]
+                           and s["N"] * s["L"] ** 2 <= 2e7)
     res = common.run_sweep(configs, sample, s["jobs"])
 
     rows, series, areas = [], {}, {}
