@@ -46,7 +46,7 @@ def main(argv=None):
     print(common.describe(s))
     zmin, zmax = min(s["zetas"]), max(s["zetas"])
     configs = common.sweep_configs(s)
-    for c in configs:
+    for c in configs:  # keep the cells of the first replica at the extreme extensile activities (the zetas are > 0)
         m = c["model"]
         c["keep_cells"] = (c["replica"] == 0 and m["zeta"] in (zmin, zmax) and m["gamma"] == s["gammas"][0]
                            and s["N"] * s["L"] ** 2 <= 2e7)
