@@ -81,15 +81,6 @@ def min_bytes_per_step(N, P, L, itemsize, evaluations) -> float:
     return evaluations * itemsize * (2 * N * P * P + 2 * 6 * L * L)
 
 
-def step_updates(integrator: str, stages: int) -> list[Update]:
-    """The rate kernels' updates of one step, in order (``Stepper._launch_step``)."""
-    if integrator == "heun":
-        return [Update.PREDICT, Update.CORRECT]
-    if integrator == "euler":
-        return [Update.EULER]
-    return [Update.STAGE] + [Update.LEGENDRE] * (stages - 2) + [Update.LEGENDRE_LAST]
-
-
 def patch_passes(update: Update) -> int:
     """Passes over the patch buffers that an evaluation ending in ``update`` needs at the least. Its input is read
     twice, by the force kernel and by the rate kernel: the rate waits for every cell's force, because theta's rate
@@ -102,7 +93,7 @@ def patch_passes(update: Update) -> int:
 def dataflow_bytes_per_step(N, P, L, itemsize, integrator, stages) -> float:
     """``min_bytes_per_step`` with the patch buffers passed as often as the data flow needs (``patch_passes``):
     the ceiling for kernels of this design, beside the floor's."""
-    updates = step_updates(integrator, stages)
+    updates = warpcell.stepper.step_updates(integrator, stages)
     passes = sum(patch_passes(u) for u in updates)
     return itemsize * (passes * N * P * P + len(updates) * 2 * 6 * L * L)
 
@@ -159,7 +150,7 @@ def bench(n_cells: int, device: str, steps: int, precision: str, integrator: str
     if profile and sim.device.is_cuda:
         kernel_profile(sim)
     P = sim.state.patch
-    evals = len(step_updates(integrator, sim.numerics.stages))  # rkl2: its stages
+    evals = len(warpcell.stepper.step_updates(integrator, sim.numerics.stages))
     sps = steps / elapsed
     itemsize = 4 if precision == "float32" else 8
     nbytes = min_bytes_per_step(n_cells, P, L, itemsize, evals)

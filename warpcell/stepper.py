@@ -42,10 +42,15 @@ ORDERED_LAUNCH: bool | None = None
 REORDER_STEPS = 1000
 
 
-# the rate kernels each integrator launches (only these are built and compiled: a rate kernel takes seconds to
-# compile on a machine's first run)
-UPDATES = {"heun": (rates.Update.PREDICT, rates.Update.CORRECT), "euler": (rates.Update.EULER,),
-           "rkl2": (rates.Update.STAGE, rates.Update.LEGENDRE, rates.Update.LEGENDRE_LAST)}
+def step_updates(integrator: str, stages: int) -> list[rates.Update]:
+    """The rate kernels' updates of one step, in launch order (``Stepper._launch_step``). Only these kernels are
+    built and compiled: a rate kernel takes seconds to compile on a machine's first run."""
+    U = rates.Update
+    if integrator == "heun":
+        return [U.PREDICT, U.CORRECT]
+    if integrator == "euler":
+        return [U.EULER]
+    return [U.STAGE] + [U.LEGENDRE] * (stages - 2) + [U.LEGENDRE_LAST]
 
 
 def ordered_launch(cells: int, sm_count: int) -> bool:
@@ -203,7 +208,7 @@ class Stepper:
         ordered = device.is_cuda and ordered_launch(N, device.sm_count) if ORDERED_LAUNCH is None else ORDERED_LAUNCH
         self.ordered = ordered and not det
         self.kernels = _Kernels(scalar, model.terms(), nine, det, P, self.block, min_blocks=min_blocks,
-                                updates=UPDATES[numerics.integrator], lanes=lanes, ordered=self.ordered)
+                                updates=dict.fromkeys(step_updates(numerics.integrator, numerics.stages)), lanes=lanes, ordered=self.ordered)
         # output evaluations leave the lattice sums in place for the caller to read
         self.diagnostic_kernels = _Kernels(scalar, model.terms(diagnostics=True), nine, det, P, self.block,
                                            clear=False, lanes=lanes, ordered=self.ordered)
