@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from bench import RANDOM_MAX, z_order  # the scenes bench.py runs, and its trial order
+from bench import PAPER, RANDOM_MAX, z_order  # the scenes bench.py runs, its patch, and its trial order
 from warpcell import cell_order, initial
 
 SITE_BYTES = 3 * 16 + 3 * 4 + 3 * 8  # three sets of float4 sums, sum phi and float2 velocity (float32)
@@ -43,7 +43,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cells", type=int, nargs="*", default=[896, 14336, 114688])
     ap.add_argument("--resident", type=int, nargs="*", default=[528, 1056])
-    ap.add_argument("--patch", type=int, default=45)
+    ap.add_argument("--patch", type=int, default=PAPER["patch"], help="default: the paper preset's")
     args = ap.parse_args(argv)
     for n in args.cells:
         L = int(round(400 * math.sqrt(n / 896)))

@@ -1,7 +1,7 @@
 """Registers and spills per thread of every stepping kernel on a Hopper GPU (sm_90), without a GPU:
 Warp's NVRTC writes their PTX and the CUDA toolkit's ``ptxas`` assembles it.
 
-    python scripts/kernel_registers.py                   # paper preset: float32, P = 45, 128 and 256 lanes
+    python scripts/kernel_registers.py                   # paper preset: float32, its patch, 128 and 256 lanes
     python scripts/kernel_registers.py --memory-order    # and each loop's global loads, stores, reductions
 
 ``--memory-order`` disassembles the kernels (``nvdisasm`` on PATH: the CUDA toolkit, or the ``nvidia-cuda-nvdisasm``
@@ -33,6 +33,7 @@ wp.config.quiet = True
 
 from warpcell.kernels import rates  # noqa: E402
 from warpcell.kernels.terms import Terms  # noqa: E402
+from warpcell.scene import load_preset  # noqa: E402
 from warpcell.stepper import _Kernels  # noqa: E402
 
 
@@ -102,7 +103,7 @@ def memory_order(cubin: Path, lanes: int, nodes: int) -> list[str]:
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--patch", type=int, default=45)
+    ap.add_argument("--patch", type=int, default=load_preset("paper")["cells"]["patch"], help="default: the paper preset's")
     ap.add_argument("--block", type=int, nargs="+", default=[128, 256])
     ap.add_argument("--min-blocks", type=int, nargs="+", default=[0], help="__launch_bounds__ blocks per SM (stepper.CUDA_MIN_BLOCKS)")
     ap.add_argument("--float64", action="store_true")

@@ -5,7 +5,7 @@ frames and checkpoints take longer to store than the GPU takes to step between t
 this, not by the kernels. Prints the median of ``--repeat`` appends and saves, the save split into
 fsync and the rest (checkpoint.py fsyncs every file and directory before it commits).
 
-    python scripts/output_cost.py                 # the paper scene: 400^2 lattice, 896 cells, patch 45
+    python scripts/output_cost.py                 # the paper scene: 400^2 lattice, 896 cells, its patch
     python scripts/output_cost.py --codecs        # and the append with the frames' chunks left uncompressed
     python scripts/output_cost.py --no-stress     # a frame without sigma_xx/xy/yy (the scene key output.stress = false)
     python scripts/output_cost.py --sustained 301 # a paper run's 301 frames back to back: does the pace hold?
@@ -36,6 +36,7 @@ import zarr
 from warpcell import checkpoint
 from warpcell.device import resolve_device
 from warpcell.output import TrajectoryOutput
+from warpcell.scene import load_preset
 from warpcell.simulation import CELL_SERIES, TISSUE_FIELDS
 from warpcell.trajectory import STRESS_FIELDS, TrajectoryWriter
 from warpcell.transfer import HostCopies
@@ -103,7 +104,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--L", type=int, default=400)
     ap.add_argument("--cells", type=int, default=896)
-    ap.add_argument("--patch", type=int, default=45)
+    ap.add_argument("--patch", type=int, default=load_preset("paper")["cells"]["patch"], help="default: the paper preset's")
     ap.add_argument("--repeat", type=int, default=20)
     ap.add_argument("--concurrency", type=int, nargs="+", default=[zarr.config.get("async.concurrency")],
                     help="zarr's async.concurrency values to time the frame append with")

@@ -5,7 +5,7 @@ Scenes (``--scene``):
           seeded at random (seed 2, random directors) on a 54 x 54 periodic lattice (packing 1.10), relaxed
           passively for 20 time units, then run actively (zeta = 0.05, K = 0.02, J = 0.05: every term of the model
           on).  Too small to fill a GPU: there a step costs its launches.
-  paper - the paper preset (warpcell/scenes/paper.toml: 896 cells on 400 x 400, mu = 10, zeta = 0.01, patch 45,
+  paper - the paper preset (warpcell/scenes/paper.toml: 896 cells on 400 x 400, mu = 10, zeta = 0.01, patch 49,
           directors along x, seed 1), relaxed passively for 200 time units; ``--cells N`` scales it at the same
           density (L = 400 sqrt(N / 896)).  It fills an H100, so there a step costs its work.
 Every method runs T time units from the same relaxed start (relaxation: float64, Heun, dt = 0.05).
@@ -15,8 +15,8 @@ estimated by the run at 2 dt_ref (Richardson: |ref(2h) - ref(h)| / 3 for a 2nd-o
 The 9-point stencil changes the discrete equations, so its runs are measured twice: against a 9-point
 reference (same recipe: float64, Heun, dt_ref, 9pt) -- its *time-integration* error -- and against the
 5-point reference -- its total difference from the default discretisation.  Patch sizes other than the
-scene's (41 small, 45 paper) are measured against the scene's-patch reference (the patch truncation is part
-of their error).
+scene's (41 small, 49 paper; 45 until session 22) are measured against the scene's-patch reference (the
+patch truncation is part of their error).
 
 Errors at t = T over every cell and the full lattice (each phi_i zero outside its patch, compared in a window
 that holds both runs' patches): max |phi - phi_ref| and the relative L2 norm ||phi - phi_ref||_2 / ||phi_ref||_2;

@@ -11,9 +11,10 @@ import warp as wp
 
 from warpcell.kernels import checks, patches, rates
 from warpcell.kernels.terms import Terms
+from warpcell.scene import load_preset
 from warpcell.stepper import _Kernels
 
-P = 45  # the paper preset's patch
+P = load_preset("paper")["cells"]["patch"]  # the paper preset's patch
 BLOCK = 256  # lanes per cell: a width other than the default (warpcell.stepper.CUDA_CELL_BLOCK, 128)
 
 

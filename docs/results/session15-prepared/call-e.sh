@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Call E (written in session 15, not yet run; session 16 put the lean RKL2 run first and added the small-file probe;
+# Ran in session 22 (2026-12-15, H100): its files are in docs/results/h100-2026-12-15-session22/call-e/.
+# Call E (written in session 15; session 16 put the lean RKL2 run first and added the small-file probe;
 # session 17 added a lean RKL2 run with --profile-start, last of the paper runs: where the 1.35 s start goes),
 # on main (.gpu/final: git archive HEAD warpcell kernels tests scripts pyproject.toml, kernels/
 # copied to warpcell/kernels), most important first (a call cut short still returns its files): the paper run with
