@@ -28,7 +28,8 @@ def main(argv=None) -> int:
     ap.add_argument("--t-end", type=float, default=2500.0)
     ap.add_argument("--device", default="cpu")
     ap.add_argument("--every", type=float, default=100.0, help="time units between printed lines")
-    ap.add_argument("--set", nargs="*", default=[], metavar="SECTION.KEY=VALUE")
+    ap.add_argument("--set", nargs="+", action="extend", default=[], metavar="SECTION.KEY=VALUE",
+                    help="scene overrides: several after one --set, or --set repeated")
     args = ap.parse_args(argv)
     scene = apply_overrides(load_preset(args.preset), [f"run.device={args.device}", *args.set])
     sim = driver.build_simulation(scene, args.device)

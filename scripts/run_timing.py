@@ -13,6 +13,7 @@ from __future__ import annotations
 import time
 
 T_IMPORT = time.perf_counter()
+T_BEGAN = time.time()  # epoch s: with the launch's and the exit's (date +%s.%N), the interpreter's start and exit
 
 import argparse  # noqa: E402
 import collections  # noqa: E402
@@ -73,7 +74,8 @@ def main(argv=None):
           f"checkpoint 0) {t1 - t0:.2f} s, run {t2 - t1:.2f} s, store removed {time.perf_counter() - t2:.2f} s")
     for key, (n, s) in sorted(totals.items()):
         print(f"  {key:40s} {n:6d} calls {s:8.2f} s ({1e3 * s / max(n, 1):7.2f} ms each)")
-    print(f"main returned at {time.time():.3f} (epoch s; the rest of the process's life is its exit)", flush=True)
+    print(f"script began at {T_BEGAN:.3f}, main returned at {time.time():.3f} (epoch s; the rest of the process's life "
+          "is its exit)", flush=True)
 
 
 if __name__ == "__main__":

@@ -256,6 +256,19 @@ def test_info_and_scenes(straight):
     assert r.returncode == 0 and "paper" in r.stdout and "bend" in r.stdout
 
 
+def test_the_command_leaves_a_complete_store_as_it_exits_without_teardown(straight, tmp_path):
+    """``warpcell run`` ends its process with ``os._exit`` (``cli.entry``): the writer child must have stored every
+    frame and checkpoint first, so the command's store is the in-process run's, bit for bit."""
+    ref, scene = straight
+    path = tmp_path / "scene.toml"
+    path.write_text(scene_to_toml(scene))
+    store = str(tmp_path / "cli.zarr")
+    r = cli("run", str(path), "--out", store, "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.rstrip().endswith(f"trajectory in {store}")  # printed before the exit, not lost with it
+    assert_same_run(ref, store)
+
+
 def test_a_new_run_leaves_zarr_to_the_writer_processes(tmp_path):
     """The simulation's process of ``warpcell run`` never imports zarr (its import would be start-up time):
     the writer's children create the store and store every frame and checkpoint; the store is complete."""

@@ -1,7 +1,5 @@
 """``python -m warpcell`` is the ``warpcell`` command."""
 
-import sys
+from warpcell.cli import entry
 
-from warpcell.cli import main
-
-sys.exit(main())
+entry()

@@ -114,7 +114,8 @@ def start_writer() -> None:
     _writer()
 
 
-def _close_writer() -> None:
+def close_writer() -> None:
+    """Wait for this process's writer to store what it was handed, and let it exit."""
     if _WRITER is not None:
         _WRITER.close()
 
@@ -125,7 +126,7 @@ def _forget_writer() -> None:
 
 
 os.register_at_fork(after_in_child=_forget_writer)
-atexit.register(_close_writer)  # the child finishes what it was handed before this process exits
+atexit.register(close_writer)  # the child finishes what it was handed before this process exits
 
 
 class _Requests:
