@@ -1,15 +1,15 @@
 #!/usr/bin/env bash
-# Call F (prepared in session 22, not yet run, ~250 s): the paper preset at its new patch 49 on the GPU, where the
-# whole process's time goes beyond run_timing.py's phases, and cli.entry's exit without teardown.
+# Call F (session 22; it ran on a third H100 in 123 s, its files beside it): the paper preset at its new patch 49 on
+# the GPU, where the whole process's time goes beyond run_timing.py's phases, and cli.entry's exit without teardown.
 # As the second staging call of scripts/stage_site.sh (its first as it prints), carrying .gpu/s2 and .gpu/final:
 #   rm -rf .gpu/final && mkdir -p .gpu/final && git archive HEAD warpcell kernels tests scripts pyproject.toml | tar -x -C .gpu/final
 #   cp -r .gpu/final/kernels .gpu/final/warpcell/kernels
 # then the call's command is:
 #   cp .gpu/s2/* /tmp/stage/ && (cd /tmp/stage && cat site.part.0* > site.tar.xz && sha256sum -c site.sha256 &&
 #   mkdir -p /tmp/site && python3 -c "import tarfile; tarfile.open('site.tar.xz').extractall('/tmp/site')") &&
-#   bash docs/results/session22-prepared/call-f.sh
+#   bash docs/results/h100-2026-12-15-session22/call-f/call-f.sh
 # The machine goes back after 30 s idle: make both calls one after the other.
-cd "$(dirname "$0")/../../.."
+cd "$(dirname "$0")/../../../.."
 mkdir -p "$OUT"
 export PYTHONUNBUFFERED=1
 cd .gpu/final && export PYTHONPATH=/tmp/site:$PWD
