@@ -218,8 +218,8 @@ def main(argv=None) -> int:
 def entry() -> None:
     """The command as a process: ``main``, then its writer child closed (every frame and checkpoint stored) and the
     process ended without the interpreter's teardown, as the writer child ends. That teardown took 0.12 s of a 2.2 s
-    bend run on the 2-core CPU, and 0.13 s of a CUDA run's 0.25 s exit on an H100 (docs/BENCHMARKS.md, session 7).
-    An exception still ends the process the usual way, with its traceback."""
+    bend run on the 2-core CPU; a CUDA run's exit took 0.25-0.5 s on the H100 hosts, about half of it the teardown
+    (docs/BENCHMARKS.md, sessions 7 and 22). An exception still ends the process the usual way, with its traceback."""
     code = main()
     output = sys.modules.get("warpcell.output")  # imported by every command that writes a trajectory
     if output is not None:
