@@ -75,3 +75,18 @@ def test_sizes_and_j_factor():
     assert cfg["model"]["J"] == pytest.approx(0.02) and cfg["seed"] == 3 and cfg["model"]["mu"] == 10.0
     small = common.settings(common.parser("x").parse_args([]))
     assert small["L"] == 64 and small["N"] == 23 and small["device"] == "cpu"
+    # the paper size runs on the paper preset's patch (the automatic 41 loses long runs to stretched cells)
+    from warpcell.scene import load_preset
+
+    assert cfg["patch"] == load_preset("paper")["cells"]["patch"] and small["patch"] == 0
+
+
+def test_a_figure_run_has_the_patch_its_settings_give():
+    import common
+
+    args = common.parser("x").parse_args(["--size", "tiny", "--patch", "37", "--t-relax", "1"])
+    sim = common.build(common.make_config(common.settings(args), 0, zeta=0.01))
+    assert sim.state.patch == 37
+    tiny = common.settings(common.parser("x").parse_args(["--size", "tiny", "--t-relax", "1"]))
+    auto = common.build(common.make_config(tiny, 0))
+    assert auto.state.patch == 41  # 2 ceil(R + 3 lambda) + 1 for R = 8, lambda = 4

@@ -11,7 +11,8 @@ Sizes (``--size``):
   small  64 x 64, 23 cells (packing 1.126 as in the paper), a few hundred time units: a
          smoke-scale run that finishes in minutes on 2 CPU cores.
   paper  400 x 400, 896 cells, relaxed 200, run 15 000 time units, 5 replicas: the paper's
-         scene; meant for a GPU (--device cuda).
+         scene; meant for a GPU (--device cuda). Its patch is the paper preset's (49): over 15 000
+         time units the automatic 41 loses runs to cells that stretch to its edge (docs/VALIDATION.md).
 
 Parameters: the paper's list with the departures of the shipped presets (MODEL.md §7):
 R = 8, lambda = 4, mu = 10 (``--mu``; the presets' mu = 3 lets cells dissolve within a few
@@ -38,16 +39,20 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import warp as wp  # noqa: E402
 
+from warpcell.scene import load_preset  # noqa: E402
+
 wp.config.log_level = 30  # no module-load chatter
 
 BASE_MODEL = {"R": 8.0, "lambda": 4.0, "gamma": 0.05, "mu": 3.0, "kappa": 0.2, "xi": 1.0,
               "zeta": 0.0, "K": 2e-5, "J": 4e-3}  # mu from --mu
 J_PAPER = 4e-3
 
+# patch 0: sized from R and lambda (41); the short runs of tiny and small keep it
 SIZES = {
-    "tiny": dict(L=48, N=12, t_relax=20.0, t_run=20.0, sample_every=5.0, replicas=1, width=8),
-    "small": dict(L=64, N=23, t_relax=100.0, t_run=300.0, sample_every=10.0, replicas=2, width=12),
-    "paper": dict(L=400, N=896, t_relax=200.0, t_run=15000.0, sample_every=50.0, replicas=5, width=24),
+    "tiny": dict(L=48, N=12, t_relax=20.0, t_run=20.0, sample_every=5.0, replicas=1, width=8, patch=0),
+    "small": dict(L=64, N=23, t_relax=100.0, t_run=300.0, sample_every=10.0, replicas=2, width=12, patch=0),
+    "paper": dict(L=400, N=896, t_relax=200.0, t_run=15000.0, sample_every=50.0, replicas=5, width=24,
+                  patch=load_preset("paper")["cells"]["patch"]),
 }
 
 
@@ -60,6 +65,7 @@ def parser(description: str) -> argparse.ArgumentParser:
     p.add_argument("--t-run", type=float, default=None, help="active run length in time units (default by size)")
     p.add_argument("--t-relax", type=float, default=None, help="passive relaxation (default by size)")
     p.add_argument("--sample-every", type=float, default=None, help="time units between samples (default by size)")
+    p.add_argument("--patch", type=int, default=None, help="patch side, odd (default by size; 0: sized from R and lambda)")
     p.add_argument("--width", type=int, default=None,
                    help="coarse-graining width in nodes (paper 24; default 24/12/8 for paper/small/tiny)")
     p.add_argument("--j-factor", type=float, default=1.0,
@@ -75,7 +81,7 @@ def settings(args, overrides: dict | None = None) -> dict:
     s = dict(SIZES[args.size])
     s.update((overrides or {}).get(args.size, {}))
     for key, attr in (("replicas", "replicas"), ("t_run", "t_run"), ("t_relax", "t_relax"),
-                      ("sample_every", "sample_every"), ("width", "width")):
+                      ("sample_every", "sample_every"), ("width", "width"), ("patch", "patch")):
         v = getattr(args, attr)
         if v is not None:
             s[key] = v
@@ -91,7 +97,8 @@ def make_config(s: dict, replica: int, **model) -> dict:
     m["mu"] = s["mu"]
     m.update(model)
     return dict(L=s["L"], N=s["N"], t_relax=s["t_relax"], t_run=s["t_run"], sample_every=s["sample_every"],
-                width=s["width"], device=s["device"], seed=s["seed"] + replica, replica=replica, model=m)
+                width=s["width"], patch=s["patch"], device=s["device"], seed=s["seed"] + replica, replica=replica,
+                model=m)
 
 
 def sweep_configs(s: dict) -> list[dict]:
@@ -105,7 +112,7 @@ def build(cfg: dict):
     from warpcell import Simulation
 
     params = {**cfg["model"], "dt": 0.2, "integrator": "heun", "stencil": "5pt", "precision": "float32",
-              "check_every": 10}
+              "check_every": 10, "patch": cfg["patch"]}
     sim = Simulation.seeded(cfg["N"], cfg["L"], cfg["L"], params, seed=cfg["seed"], device=cfg["device"])
     sim.relax(cfg["t_relax"])
     return sim
@@ -216,7 +223,7 @@ def read_csv(path):
 
 def describe(s: dict) -> str:
     return (f"size={s['size']} lattice={s['L']}x{s['L']} N={s['N']} t_relax={s['t_relax']:g} t_run={s['t_run']:g} "
-            f"sample_every={s['sample_every']:g} width={s['width']} replicas={s['replicas']} "
+            f"sample_every={s['sample_every']:g} width={s['width']} patch={s['patch'] or 'auto'} replicas={s['replicas']} "
             f"J={J_PAPER * s['j_factor']:g} (j_factor={s['j_factor']:g}) device={s['device']}; "
             f"mu={s['mu']:g} R=8 lambda=4 kappa=0.2 xi=1 K=2e-5 dt=0.2 heun float32")
 
