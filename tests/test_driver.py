@@ -256,6 +256,49 @@ def test_info_and_scenes(straight):
     assert r.returncode == 0 and "paper" in r.stdout and "bend" in r.stdout
 
 
+def test_resume_on_wider_patches_keeps_every_cell_and_goes_on(tmp_path):
+    """After a stop at a patch edge a run goes on with wider patches: every phi_i is unchanged on the lattice (the
+    new nodes are 0), so the phi-made fields are the same bit for bit (the forces are not: the nodes just outside
+    the old edge now carry a gradient), the run reaches its end, and its later checkpoints record the new patch."""
+    from warpcell.parameters import from_mapping
+    from warpcell.simulation import Simulation
+
+    scene = small_scene()
+    store = str(tmp_path / "wide.zarr")
+    sim = driver.start(scene, store)
+    assert not sim.run(200, stop=iter([False] * 6 + [True]).__next__)  # stopped at its 7th check
+    driver.write_checkpoints(sim)
+    del sim
+    arrays, meta = final_state(store)
+    model, numerics = from_mapping(driver.params_from_scene(meta["scene"]))
+    narrow = Simulation.from_patches(arrays["phi"], arrays["origin"], arrays["theta"], model, numerics, 48, 48)
+    P = narrow.state.patch
+    wide, wide_scene = driver.resume(store, patch=P + 4)
+    assert wide.state.patch == P + 4 and wide_scene["cells"]["patch"] == P + 4
+    a, b = narrow.tissue_fields(), wide.tissue_fields()
+    for name in ("phi_sum", "Qxx", "Qxy", "pressure"):
+        np.testing.assert_array_equal(a[name], b[name], err_msg=name)
+    np.testing.assert_array_equal(narrow.cell_series()["area"], wide.cell_series()["area"])
+    assert driver.run_to_end(wide, wide_scene)
+    arrays, meta = final_state(store)
+    assert arrays["phi"].shape[1:] == (P + 4, P + 4) and meta["scene"]["cells"]["patch"] == P + 4
+    assert meta["step"] == 200 and open_trajectory(store).step[-1] == 200
+
+
+def test_resume_refuses_to_narrow_the_patches(tmp_path):
+    scene = small_scene(t_run=4.0)
+    store = str(tmp_path / "narrow.zarr")
+    sim = driver.start(scene, store)
+    assert driver.run_to_end(sim, scene)
+    del sim
+    before = sorted(os.listdir(os.path.join(store, "checkpoints")))
+    P = final_state(store)[0]["phi"].shape[1]
+    for bad in (P - 2, P + 1):
+        r = cli("resume", store, "--patch", str(bad))
+        assert r.returncode == 2 and "Traceback" not in r.stderr and "widen" in r.stderr.splitlines()[-1], r.stderr
+    assert sorted(os.listdir(os.path.join(store, "checkpoints"))) == before
+
+
 def test_the_command_leaves_a_complete_store_as_it_exits_without_teardown(straight, tmp_path):
     """``warpcell run`` ends its process with ``os._exit`` (``cli.entry``): the writer child must have stored every
     frame and checkpoint first, so the command's store is the in-process run's, bit for bit."""

@@ -40,8 +40,10 @@ def cmd_run(args) -> int:
 def cmd_resume(args) -> int:
     from warpcell import driver
 
-    sim, scene = driver.resume(args.store, device=args.device, fallback=args.fallback, progress=not args.quiet)
-    print(f"warpcell: resuming {args.store} at step {sim.step_count} (t = {sim.time:g}) on {sim.device}", flush=True)
+    sim, scene = driver.resume(args.store, device=args.device, fallback=args.fallback, progress=not args.quiet,
+                               patch=args.patch)
+    print(f"warpcell: resuming {args.store} at step {sim.step_count} (t = {sim.time:g}) on {sim.device}, "
+          f"patch {sim.state.patch}", flush=True)
     return _finish(driver.run_to_end(sim, scene), sim, args.store)
 
 
@@ -161,6 +163,8 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("store")
     s.add_argument("--device", default=None)
     s.add_argument("--fallback", action="store_true", help="if the latest checkpoint is broken, use the newest good one")
+    s.add_argument("--patch", type=int, default=None,
+                   help="go on with wider patches (odd, larger than the run's): after a cell reached its patch edge")
     s.add_argument("--quiet", action="store_true")
     s.set_defaults(func=cmd_resume)
     w = sub.add_parser("sweep", help="run every run of a scene's [sweep] into DIR/<run id>.zarr (resumable)")

@@ -9,6 +9,8 @@ import os
 import signal
 from typing import Any
 
+import numpy as np
+
 from warpcell.checkpoint import load_checkpoint
 from warpcell.errors import ParameterError, StoreError
 from warpcell.output import Checkpointer, Progress, TrajectoryOutput, start_writer, trajectory_fields
@@ -78,14 +80,18 @@ def start(scene: dict, store: str, *, device: str | None = None, overwrite: bool
     return sim
 
 
-def resume(store: str, *, device: str | None = None, fallback: bool = False, progress: bool = False) -> tuple[Simulation, dict]:
-    """Continue a run from its last good checkpoint: frames after it are dropped and recomputed."""
+def resume(store: str, *, device: str | None = None, fallback: bool = False, progress: bool = False,
+           patch: int | None = None) -> tuple[Simulation, dict]:
+    """Continue a run from its last good checkpoint: frames after it are dropped and recomputed. ``patch``: go on
+    with wider patches (``widened``), e.g. after a cell reached its patch edge; the later checkpoints record them."""
     open_trajectory(store)  # a foreign or broken store fails here, before anything is touched
     start_writer()
     arrays, meta = load_checkpoint(os.path.join(store, "checkpoints"), fallback=fallback)
     scene = meta.get("scene")
     if not isinstance(scene, dict) or not {"phi", "origin", "theta"} <= set(arrays):
         raise StoreError(f"{store}: the checkpoint is not a warpcell simulation checkpoint")
+    if patch is not None:
+        scene, arrays = widened(scene, arrays, patch)
     from warpcell.parameters import from_mapping
 
     model, numerics = from_mapping(params_from_scene(scene))
@@ -95,6 +101,25 @@ def resume(store: str, *, device: str | None = None, fallback: bool = False, pro
     frames = TrajectoryOutput(TrajectoryWriter.open(store, truncate_after_step=meta["step"]))
     attach_outputs(sim, scene, frames, store, progress)
     return sim, scene
+
+
+def widened(scene: dict, arrays: dict, patch: int) -> tuple[dict, dict]:
+    """A checkpoint's scene and arrays with every cell's patch padded to ``patch`` nodes a side around the old one.
+    The new nodes are 0, as nodes entering a moved patch are (MODEL.md §3), so every phi_i is unchanged on the
+    lattice; only the truncation at the patch edge moves out."""
+    P = arrays["phi"].shape[1]
+    if patch == P:
+        return scene, arrays
+    if not (isinstance(patch, int) and patch > P and patch % 2 == 1):
+        raise ParameterError(f"patch = {patch!r} is not allowed: a resumed run's {P}x{P} patches can only widen, "
+                             f"to an odd side larger than {P}")
+    d = (patch - P) // 2
+    phi = np.zeros((len(arrays["phi"]), patch, patch), arrays["phi"].dtype)
+    phi[:, d:d + P, d:d + P] = arrays["phi"]
+    origin = np.array(arrays["origin"], copy=True)
+    origin[:, 0] = (origin[:, 0] - d) % scene["lattice"]["Lx"]
+    origin[:, 1] = (origin[:, 1] - d) % scene["lattice"]["Ly"]
+    return {**scene, "cells": {**scene["cells"], "patch": patch}}, {**arrays, "phi": phi, "origin": origin}
 
 
 def _device(name):

@@ -61,5 +61,6 @@ def diagnose_health(health: np.ndarray, models: list[ModelParameters], sizes: li
         fail(
             i,
             f"reaches its patch edge (max |phi| there = {edge[i]:.3g} > edge_max = {numerics.edge_max:g})",
-            "likely cause: the patch is too small for this cell; raise 'patch' (odd) or check for a blow-up",
+            "likely cause: the patch is too small for this cell; raise 'patch' (odd; a stopped run goes on with "
+            "'warpcell resume STORE --patch P') or check for a blow-up",
         )
