@@ -65,7 +65,8 @@ def parser(description: str) -> argparse.ArgumentParser:
     p.add_argument("--t-run", type=float, default=None, help="active run length in time units (default by size)")
     p.add_argument("--t-relax", type=float, default=None, help="passive relaxation (default by size)")
     p.add_argument("--sample-every", type=float, default=None, help="time units between samples (default by size)")
-    p.add_argument("--patch", type=int, default=None, help="patch side, odd (default by size; 0: sized from R and lambda)")
+    p.add_argument("--patch", type=int, default=None,
+                   help="patch side, odd (default by size; 0: sized from R and lambda)")
     p.add_argument("--width", type=int, default=None,
                    help="coarse-graining width in nodes (paper 24; default 24/12/8 for paper/small/tiny)")
     p.add_argument("--j-factor", type=float, default=1.0,
@@ -223,7 +224,8 @@ def read_csv(path):
 
 def describe(s: dict) -> str:
     return (f"size={s['size']} lattice={s['L']}x{s['L']} N={s['N']} t_relax={s['t_relax']:g} t_run={s['t_run']:g} "
-            f"sample_every={s['sample_every']:g} width={s['width']} patch={s['patch'] or 'auto'} replicas={s['replicas']} "
+            f"sample_every={s['sample_every']:g} width={s['width']} patch={s['patch'] or 'auto'} "
+            f"replicas={s['replicas']} "
             f"J={J_PAPER * s['j_factor']:g} (j_factor={s['j_factor']:g}) device={s['device']}; "
             f"mu={s['mu']:g} R=8 lambda=4 kappa=0.2 xi=1 K=2e-5 dt=0.2 heun float32")
 
