@@ -60,9 +60,9 @@ def straight(tmp_path_factory):
     return store, scene
 
 
-def stop_and_resume(scene, store):
+def stop_and_resume(scene, store, **resume):
     """A new run stopped at its 7th check (an arbitrary check boundary, not a checkpoint one), checkpointed
-    there and resumed: the resumed simulation and its scene."""
+    there and resumed (``driver.resume``'s keywords ``resume``): the resumed simulation and its scene."""
     sim = driver.start(scene, store)
     calls = {"n": 0}
 
@@ -74,7 +74,7 @@ def stop_and_resume(scene, store):
     assert not sim_done
     driver.write_checkpoints(sim)
     del sim
-    return driver.resume(store)
+    return driver.resume(store, **resume)
 
 
 def test_clean_stop_and_resume_is_bit_exact(straight, tmp_path):
@@ -265,16 +265,13 @@ def test_resume_on_wider_patches_keeps_every_cell_and_goes_on(tmp_path):
 
     scene = small_scene()
     store = str(tmp_path / "wide.zarr")
-    sim = driver.start(scene, store)
-    assert not sim.run(200, stop=iter([False] * 6 + [True]).__next__)  # stopped at its 7th check
-    driver.write_checkpoints(sim)
-    del sim
-    arrays, meta = final_state(store)
-    model, numerics = from_mapping(driver.params_from_scene(meta["scene"]))
-    narrow = Simulation.from_patches(arrays["phi"], arrays["origin"], arrays["theta"], model, numerics, 48, 48)
-    P = narrow.state.patch
-    wide, wide_scene = driver.resume(store, patch=P + 4)
+    model, numerics = from_mapping(driver.params_from_scene(scene))
+    P = numerics.patch_size(model)
+    wide, wide_scene = stop_and_resume(scene, store, patch=P + 4)
     assert wide.state.patch == P + 4 and wide_scene["cells"]["patch"] == P + 4
+    arrays, _ = final_state(store)  # the checkpoint it resumed from, on the old patches
+    narrow = Simulation.from_patches(arrays["phi"], arrays["origin"], arrays["theta"], model, numerics, 48, 48)
+    assert narrow.state.patch == P
     a, b = narrow.tissue_fields(), wide.tissue_fields()
     for name in ("phi_sum", "Qxx", "Qxy", "pressure"):
         np.testing.assert_array_equal(a[name], b[name], err_msg=name)

@@ -208,7 +208,8 @@ class Stepper:
         ordered = device.is_cuda and ordered_launch(N, device.sm_count) if ORDERED_LAUNCH is None else ORDERED_LAUNCH
         self.ordered = ordered and not det
         self.kernels = _Kernels(scalar, model.terms(), nine, det, P, self.block, min_blocks=min_blocks,
-                                updates=dict.fromkeys(step_updates(numerics.integrator, numerics.stages)), lanes=lanes, ordered=self.ordered)
+                                updates=dict.fromkeys(step_updates(numerics.integrator, numerics.stages)), lanes=lanes,
+                                ordered=self.ordered)
         # output evaluations leave the lattice sums in place for the caller to read
         self.diagnostic_kernels = _Kernels(scalar, model.terms(diagnostics=True), nine, det, P, self.block,
                                            clear=False, lanes=lanes, ordered=self.ordered)
