@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Session 23, call A (after scripts/stage_site.sh's two staging calls; run from a tree with kernels/ copied into
+# warpcell/kernels): the L2 ceiling of a Heun step at the paper preset's patch (49), a per-kernel profile, and where
+# the paper run's start goes at P = 49.
+set -uo pipefail
+export PYTHONPATH=/tmp/site:$PWD
+nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv | tee "$OUT/gpu.txt"
+python3 -c "import warp; print('warp', warp.__version__)" | tee -a "$OUT/gpu.txt"
+for n in 14336 896 114688; do
+  timeout 150 python3 scripts/l2_ceiling.py --cells $n --csv "$OUT/ncu_$n.csv" 2>&1 | grep -v "^Module\|^Warp " | tee "$OUT/l2_$n.log"
+done
+timeout 120 python3 scripts/bench.py --device cuda --cells 896 14336 --profile --csv "$OUT/bench.csv" 2>&1 \
+  | grep -v "^Module" | tee "$OUT/bench.log"
+timeout 90 python3 scripts/run_timing.py paper --device cuda --profile-start --set numerics.integrator=rkl2 \
+  --set numerics.stages=5 --set numerics.dt=2 2>&1 | grep -v "^Module" | tee "$OUT/run_timing.log"

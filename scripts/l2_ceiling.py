@@ -1,0 +1,137 @@
+"""The L2 ceiling of a step: Nsight Compute's counters for each kernel of one Heun step (``profile_step.py``), and
+the steps/s the step would reach if every kernel ran at the peak throughput of the L2 (or of DRAM), beside the copy
+roofline that ``bench.py`` reports against.
+
+The kernels' data flow moves each lattice field through the L2 once per patch node (a site lies under ~11 patches),
+which the roofline's floor counts once per site. So the L2, not DRAM, may bound them: this prints how far.
+
+    python scripts/l2_ceiling.py --cells 14336 --csv ncu_14336.csv             # on the GPU machine: runs ncu
+    python scripts/l2_ceiling.py --from-csv ncu_14336.csv --cells 14336 --copy-GBps 3003    # a saved run, anywhere
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+# the counters read (Hopper names); CORE is what the ceiling needs, in case this ncu lacks one of the others
+CORE = ["gpu__time_duration.sum", "lts__throughput.avg.pct_of_peak_sustained_elapsed",
+        "dram__throughput.avg.pct_of_peak_sustained_elapsed", "dram__bytes_read.sum", "dram__bytes_write.sum",
+        "lts__t_sectors.sum"]
+EXTRA = ["lts__t_sectors_op_read.sum", "lts__t_sectors_op_write.sum", "lts__t_sectors_op_red.sum",
+         "lts__t_sectors_op_atom.sum", "lts__t_sector_hit_rate.pct", "l1tex__throughput.avg.pct_of_peak_sustained_elapsed",
+         "sm__throughput.avg.pct_of_peak_sustained_elapsed", "smsp__inst_executed.sum"]
+SCALE = {"": 1.0, "byte": 1.0, "Kbyte": 1e3, "Mbyte": 1e6, "Gbyte": 1e9, "nsecond": 1e-9, "usecond": 1e-6,
+         "msecond": 1e-3, "second": 1.0, "sector": 1.0, "Ksector": 1e3, "Msector": 1e6, "Gsector": 1e9, "%": 1.0,
+         "inst": 1.0, "Kinst": 1e3, "Minst": 1e6, "Ginst": 1e9}
+SECTOR = 32  # bytes
+
+
+def run_ncu(cells: int, csv_path: Path, metrics: list[str]) -> int:
+    """Nsight Compute on one step of ``cells`` cells; its CSV (one row per kernel and counter) into ``csv_path``."""
+    cmd = ["ncu", "--profile-from-start", "off", "--clock-control", "none", "--csv", "--print-units", "base",
+           "--log-file", str(csv_path), "--metrics", ",".join(metrics),
+           sys.executable, str(HERE / "profile_step.py"), "--cells", str(cells)]
+    return subprocess.run(cmd).returncode
+
+
+def read_kernels(text: str) -> list[dict]:
+    """Per kernel launch, in launch order: its name and every counter in base units (seconds, bytes, sectors, %)."""
+    lines = text.splitlines()
+    start = next((k for k, line in enumerate(lines) if line.startswith('"ID"')), None)
+    if start is None:
+        raise ValueError("no ncu CSV table (a line starting with \"ID\") in the file")
+    kernels: dict[str, dict] = {}
+    for row in csv.DictReader(io.StringIO("\n".join(lines[start:]))):
+        k = kernels.setdefault(row["ID"], {"name": row["Kernel Name"]})
+        unit = row["Metric Unit"]
+        if unit not in SCALE:
+            raise ValueError(f"unit {unit!r} of {row['Metric Name']} is not one this script converts")
+        k[row["Metric Name"]] = float(row["Metric Value"].replace(",", "")) * SCALE[unit]
+    return [kernels[i] for i in sorted(kernels, key=int)]
+
+
+def ceiling(kernels: list[dict], floor_bytes: float, copy_Bps: float, node_evals: float) -> dict:
+    """The step's measured time and its time with each kernel at the L2's (DRAM's) peak: a kernel at u % of a unit's
+    peak for d seconds needs at least d u / 100 there. Fractions are of the copy roofline by the floor's bytes."""
+    t = sum(k["gpu__time_duration.sum"] for k in kernels)
+    t_l2 = sum(k["gpu__time_duration.sum"] * k["lts__throughput.avg.pct_of_peak_sustained_elapsed"] / 100
+               for k in kernels)
+    t_dram = sum(k["gpu__time_duration.sum"] * k["dram__throughput.avg.pct_of_peak_sustained_elapsed"] / 100
+                 for k in kernels)
+    t_target = floor_bytes / (0.5 * copy_Bps)  # the step time of 50 % of the roofline
+    l2_bytes = SECTOR * sum(k["lts__t_sectors.sum"] for k in kernels)
+    dram_bytes = sum(k["dram__bytes_read.sum"] + k["dram__bytes_write.sum"] for k in kernels)
+    return dict(step_s=t, steps_per_s=1 / t, fraction=floor_bytes / t / copy_Bps,
+                l2_step_s=t_l2, l2_steps_per_s=1 / t_l2, l2_fraction=floor_bytes / t_l2 / copy_Bps,
+                dram_step_s=t_dram, dram_fraction=floor_bytes / t_dram / copy_Bps, target_step_s=t_target,
+                l2_bytes=l2_bytes, l2_bytes_per_node=l2_bytes / node_evals, dram_bytes=dram_bytes,
+                floor_bytes=floor_bytes)
+
+
+def report(kernels: list[dict], c: dict, nodes_per_eval: float) -> str:
+    out = [f"{'kernel':34} {'us':>8} {'L2 %':>6} {'DRAM %':>7} {'hit %':>6} {'L2 B/node':>10} "
+           f"{'rd':>6} {'wr':>6} {'red':>6} {'atom':>6} {'DRAM MB':>8}"]
+    for k in kernels:
+        sectors = {op: k.get(f"lts__t_sectors_op_{op}.sum", math.nan) * SECTOR / nodes_per_eval
+                   for op in ("read", "write", "red", "atom")}
+        out.append(f"{k['name'][:34]:34} {1e6 * k['gpu__time_duration.sum']:8.1f} "
+                   f"{k['lts__throughput.avg.pct_of_peak_sustained_elapsed']:6.1f} "
+                   f"{k['dram__throughput.avg.pct_of_peak_sustained_elapsed']:7.1f} "
+                   f"{k.get('lts__t_sector_hit_rate.pct', math.nan):6.1f} "
+                   f"{k['lts__t_sectors.sum'] * SECTOR / nodes_per_eval:10.1f} "
+                   + " ".join(f"{sectors[op]:6.1f}" for op in ("read", "write", "red", "atom"))
+                   + f" {(k['dram__bytes_read.sum'] + k['dram__bytes_write.sum']) / 1e6:8.1f}")
+    out += [
+        f"step: {1e6 * c['step_s']:.1f} us = {c['steps_per_s']:.1f} steps/s, {100 * c['fraction']:.1f} % of the roofline "
+        f"(floor {c['floor_bytes'] / 1e9:.3f} GB a step)",
+        f"DRAM moved {c['dram_bytes'] / 1e9:.3f} GB a step; L2 sectors {c['l2_bytes'] / 1e9:.3f} GB a step, "
+        f"{c['l2_bytes_per_node']:.1f} B per patch-node evaluation",
+        f"every kernel at the L2's peak: {1e6 * c['l2_step_s']:.1f} us = {c['l2_steps_per_s']:.1f} steps/s, "
+        f"{100 * c['l2_fraction']:.1f} % of the roofline",
+        f"every kernel at DRAM's peak: {1e6 * c['dram_step_s']:.1f} us, {100 * c['dram_fraction']:.1f} % of the roofline",
+        f"50 % of the roofline needs {1e6 * c['target_step_s']:.1f} us a step"]
+    return "\n".join(out)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cells", type=int, default=14336)
+    ap.add_argument("--csv", type=Path, default=None, help="where ncu's CSV goes (default ncu_<cells>.csv)")
+    ap.add_argument("--from-csv", type=Path, default=None, help="read a saved CSV instead of running ncu")
+    ap.add_argument("--copy-GBps", type=float, default=None, help="the copy roofline (default: measured here)")
+    args = ap.parse_args(argv)
+    import bench
+
+    P = bench.PAPER["patch"]
+    L = int(round(400 * math.sqrt(args.cells / 896)))
+    path = args.from_csv or args.csv or Path(f"ncu_{args.cells}.csv")
+    if args.from_csv is None:
+        if run_ncu(args.cells, path, CORE + EXTRA) != 0:
+            print("l2_ceiling: ncu failed with the full counter list; again with the core counters", flush=True)
+            if run_ncu(args.cells, path, CORE) != 0:
+                sys.exit(f"l2_ceiling: ncu failed; see {path}")
+    if args.copy_GBps is None:
+        import warp as wp
+
+        copy_Bps = bench.copy_bandwidth(wp.get_device("cuda"))
+    else:
+        copy_Bps = args.copy_GBps * 1e9
+    kernels = read_kernels(path.read_text())
+    nodes = args.cells * P * P
+    floor = bench.min_bytes_per_step(args.cells, P, L, 4, 2)
+    print(f"{args.cells} cells, L = {L}, P = {P}, Heun, float32; copy {copy_Bps / 1e9:.0f} GB/s; "
+          f"L2 B/node: sector bytes per patch node of one evaluation")
+    print(report(kernels, ceiling(kernels, floor, copy_Bps, 2 * nodes), nodes))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,57 @@
+"""scripts/l2_ceiling.py: it reads Nsight Compute's CSV (units converted to base units, launches in order) and its
+ceiling is the step time with each kernel at the L2's peak, sum(d u / 100)."""
+
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
+import l2_ceiling  # noqa: E402
+
+HEADER = ('"ID","Process ID","Process Name","Host Name","Kernel Name","Context","Stream","Block Size","Grid Size",'
+          '"Device","CC","Section Name","Metric Name","Metric Unit","Metric Value"')
+
+
+def row(kid, name, metric, unit, value):
+    return (f'"{kid}","1","python3","host","{name}","1","7","(128, 1, 1)","(14336, 1, 1)","0","9.0","Command line '
+            f'profiler metrics","{metric}","{unit}","{value}"')
+
+
+def ncu_csv(kernels):
+    lines = ["==PROF== Connected to process 1", HEADER]
+    for kid, (name, d_us, l2, dram, sectors) in enumerate(kernels):
+        lines += [row(kid, name, "gpu__time_duration.sum", "usecond", d_us),
+                  row(kid, name, "lts__throughput.avg.pct_of_peak_sustained_elapsed", "%", l2),
+                  row(kid, name, "dram__throughput.avg.pct_of_peak_sustained_elapsed", "%", dram),
+                  row(kid, name, "dram__bytes_read.sum", "Mbyte", "100"),
+                  row(kid, name, "dram__bytes_write.sum", "byte", "1,000,000"),
+                  row(kid, name, "lts__t_sectors.sum", "Msector", sectors)]
+    return "\n".join(lines) + "\n"
+
+
+def test_reads_every_launch_in_order_in_base_units():
+    text = ncu_csv([("forces", "200", "75", "30", "10"), ("rate_update", "400", "50", "40", "20")] * 6)
+    kernels = l2_ceiling.read_kernels(text)
+    assert [k["name"] for k in kernels] == ["forces", "rate_update"] * 6
+    assert kernels[1]["gpu__time_duration.sum"] == pytest.approx(400e-6)
+    assert kernels[0]["dram__bytes_read.sum"] == 100e6 and kernels[0]["dram__bytes_write.sum"] == 1e6
+    assert kernels[1]["lts__t_sectors.sum"] == 20e6
+
+
+def test_the_ceiling_is_each_kernel_at_the_l2_peak():
+    kernels = l2_ceiling.read_kernels(ncu_csv([("forces", "200", "75", "30", "10"), ("rate_update", "400", "50", "40", "20")]))
+    c = l2_ceiling.ceiling(kernels, floor_bytes=1e9, copy_Bps=3e12, node_evals=1e7)
+    assert c["step_s"] == pytest.approx(600e-6)
+    assert c["l2_step_s"] == pytest.approx(200e-6 * 0.75 + 400e-6 * 0.5)
+    assert c["dram_step_s"] == pytest.approx(200e-6 * 0.3 + 400e-6 * 0.4)
+    assert c["l2_fraction"] == pytest.approx(1e9 / 350e-6 / 3e12)
+    assert c["l2_bytes_per_node"] == pytest.approx(32 * 30e6 / 1e7)
+    assert c["target_step_s"] == pytest.approx(1e9 / 1.5e12)
+
+
+def test_refuses_a_file_without_the_table_and_an_unknown_unit():
+    with pytest.raises(ValueError, match="no ncu CSV table"):
+        l2_ceiling.read_kernels("==PROF== nothing profiled\n")
+    with pytest.raises(ValueError, match="furlong"):
+        l2_ceiling.read_kernels("\n".join([HEADER, row(0, "k", "gpu__time_duration.sum", "furlong", "1")]))
