@@ -7,6 +7,8 @@ which the roofline's floor counts once per site. So the L2, not DRAM, may bound 
 
     python scripts/l2_ceiling.py --cells 14336 --csv ncu_14336.csv             # on the GPU machine: runs ncu
     python scripts/l2_ceiling.py --from-csv ncu_14336.csv --cells 14336 --copy-GBps 3003    # a saved run, anywhere
+    python scripts/l2_ceiling.py --from-log docs/results/h100-2026-12-14-session12/call1/ncu_curve.log \
+        --cells 14336 --patch 45 --copy-GBps 3004        # ncu's text log with the SpeedOfLight section
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ import argparse
 import csv
 import io
 import math
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -33,6 +36,15 @@ SCALE = {"": 1.0, "byte": 1.0, "Kbyte": 1e3, "Mbyte": 1e6, "Gbyte": 1e9, "nsecon
          "msecond": 1e-3, "second": 1.0, "sector": 1.0, "Ksector": 1e3, "Msector": 1e6, "Gsector": 1e9, "%": 1.0,
          "inst": 1.0, "Kinst": 1e3, "Minst": 1e6, "Ginst": 1e9}
 SECTOR = 32  # bytes
+# ncu's text log (``--section SpeedOfLight``, and MemoryWorkloadAnalysis for the DRAM bytes): a launch's header, its
+# rows, and the counters they are
+LAUNCH = re.compile(r"^\s+(\S+) \(\d+, \d+, \d+\)x\(\d+, \d+, \d+\), Context")
+ROW = re.compile(r"^\s+(\S.*?)\s{2,}(\S+)\s+([\d,.]+)$")
+SECTION_ROWS = {"Duration": "gpu__time_duration.sum", "L2 Cache Throughput": "lts__throughput.avg.pct_of_peak_sustained_elapsed",
+                "DRAM Throughput": "dram__throughput.avg.pct_of_peak_sustained_elapsed",
+                "L2 Hit Rate": "lts__t_sector_hit_rate.pct", "Memory Throughput": "dram_bytes_per_s"}
+TEXT_UNITS = {"%": 1.0, "ns": 1e-9, "us": 1e-6, "usecond": 1e-6, "ms": 1e-3, "msecond": 1e-3, "nsecond": 1e-9,
+              "Gbyte/s": 1e9, "Tbyte/s": 1e12}
 
 
 def run_ncu(cells: int, csv_path: Path, metrics: list[str]) -> int:
@@ -43,6 +55,11 @@ def run_ncu(cells: int, csv_path: Path, metrics: list[str]) -> int:
     return subprocess.run(cmd).returncode
 
 
+def short(name: str) -> str:
+    """A Warp kernel's name without the module prefix and the CUDA suffix Warp adds."""
+    return re.sub(r"^build__locals__|_cuda_kernel_forward.*$", "", name)
+
+
 def read_kernels(text: str) -> list[dict]:
     """Per kernel launch, in launch order: its name and every counter in base units (seconds, bytes, sectors, %)."""
     lines = text.splitlines()
@@ -51,12 +68,34 @@ def read_kernels(text: str) -> list[dict]:
         raise ValueError("no ncu CSV table (a line starting with \"ID\") in the file")
     kernels: dict[str, dict] = {}
     for row in csv.DictReader(io.StringIO("\n".join(lines[start:]))):
-        k = kernels.setdefault(row["ID"], {"name": row["Kernel Name"]})
+        k = kernels.setdefault(row["ID"], {"name": short(row["Kernel Name"])})
         unit = row["Metric Unit"]
         if unit not in SCALE:
             raise ValueError(f"unit {unit!r} of {row['Metric Name']} is not one this script converts")
         k[row["Metric Name"]] = float(row["Metric Value"].replace(",", "")) * SCALE[unit]
-    return [kernels[i] for i in sorted(kernels, key=int)]
+    out = [kernels[i] for i in sorted(kernels, key=int)]
+    for k in out:
+        k["dram_bytes"] = k["dram__bytes_read.sum"] + k["dram__bytes_write.sum"]
+    return out
+
+
+def read_log(text: str) -> list[dict]:
+    """``read_kernels`` for ncu's text log: time, L2 and DRAM throughput (% of peak), L2 hit rate and, from the DRAM
+    throughput in bytes/s, the DRAM bytes; no sector counts."""
+    kernels = []
+    for line in text.splitlines():
+        if m := LAUNCH.match(line):
+            kernels.append({"name": short(m.group(1)), "lts__t_sectors.sum": math.nan})
+        elif kernels and (m := ROW.match(line)) and m.group(1) in SECTION_ROWS and m.group(2) in TEXT_UNITS:
+            key = SECTION_ROWS[m.group(1)]
+            if key == "dram_bytes_per_s" and m.group(2) == "%":
+                continue  # the SpeedOfLight section's "Memory Throughput" is a percentage of the busiest unit
+            kernels[-1][key] = float(m.group(3).replace(",", "")) * TEXT_UNITS[m.group(2)]
+    if not kernels:
+        raise ValueError("no kernel launches (a line 'name (grid)x(block), Context ...') in the log")
+    for k in kernels:
+        k["dram_bytes"] = k.pop("dram_bytes_per_s", math.nan) * k["gpu__time_duration.sum"]
+    return kernels
 
 
 def ceiling(kernels: list[dict], floor_bytes: float, copy_Bps: float, node_evals: float) -> dict:
@@ -69,7 +108,7 @@ def ceiling(kernels: list[dict], floor_bytes: float, copy_Bps: float, node_evals
                  for k in kernels)
     t_target = floor_bytes / (0.5 * copy_Bps)  # the step time of 50 % of the roofline
     l2_bytes = SECTOR * sum(k["lts__t_sectors.sum"] for k in kernels)
-    dram_bytes = sum(k["dram__bytes_read.sum"] + k["dram__bytes_write.sum"] for k in kernels)
+    dram_bytes = sum(k["dram_bytes"] for k in kernels)
     return dict(step_s=t, steps_per_s=1 / t, fraction=floor_bytes / t / copy_Bps,
                 l2_step_s=t_l2, l2_steps_per_s=1 / t_l2, l2_fraction=floor_bytes / t_l2 / copy_Bps,
                 dram_step_s=t_dram, dram_fraction=floor_bytes / t_dram / copy_Bps, target_step_s=t_target,
@@ -89,7 +128,7 @@ def report(kernels: list[dict], c: dict, nodes_per_eval: float) -> str:
                    f"{k.get('lts__t_sector_hit_rate.pct', math.nan):6.1f} "
                    f"{k['lts__t_sectors.sum'] * SECTOR / nodes_per_eval:10.1f} "
                    + " ".join(f"{sectors[op]:6.1f}" for op in ("read", "write", "red", "atom"))
-                   + f" {(k['dram__bytes_read.sum'] + k['dram__bytes_write.sum']) / 1e6:8.1f}")
+                   + f" {k['dram_bytes'] / 1e6:8.1f}")
     out += [
         f"step: {1e6 * c['step_s']:.1f} us = {c['steps_per_s']:.1f} steps/s, {100 * c['fraction']:.1f} % of the roofline "
         f"(floor {c['floor_bytes'] / 1e9:.3f} GB a step)",
@@ -107,14 +146,19 @@ def main(argv=None):
     ap.add_argument("--cells", type=int, default=14336)
     ap.add_argument("--csv", type=Path, default=None, help="where ncu's CSV goes (default ncu_<cells>.csv)")
     ap.add_argument("--from-csv", type=Path, default=None, help="read a saved CSV instead of running ncu")
+    ap.add_argument("--from-log", type=Path, default=None, help="read ncu's text log (SpeedOfLight section) instead")
+    ap.add_argument("--patch", type=int, default=None, help="the patch side of the profiled run (default the preset's)")
     ap.add_argument("--copy-GBps", type=float, default=None, help="the copy roofline (default: measured here)")
     args = ap.parse_args(argv)
     import bench
 
-    P = bench.PAPER["patch"]
+    if args.patch and not (args.from_csv or args.from_log):
+        sys.exit("l2_ceiling: --patch describes a saved run (--from-csv, --from-log); a live run profiles the "
+                 f"paper preset's patch, {bench.PAPER['patch']}")
+    P = args.patch or bench.PAPER["patch"]
     L = int(round(400 * math.sqrt(args.cells / 896)))
     path = args.from_csv or args.csv or Path(f"ncu_{args.cells}.csv")
-    if args.from_csv is None:
+    if args.from_csv is None and args.from_log is None:
         if run_ncu(args.cells, path, CORE + EXTRA) != 0:
             print("l2_ceiling: ncu failed with the full counter list; again with the core counters", flush=True)
             if run_ncu(args.cells, path, CORE) != 0:
@@ -125,7 +169,7 @@ def main(argv=None):
         copy_Bps = bench.copy_bandwidth(wp.get_device("cuda"))
     else:
         copy_Bps = args.copy_GBps * 1e9
-    kernels = read_kernels(path.read_text())
+    kernels = read_log(args.from_log.read_text()) if args.from_log else read_kernels(path.read_text())
     nodes = args.cells * P * P
     floor = bench.min_bytes_per_step(args.cells, P, L, 4, 2)
     print(f"{args.cells} cells, L = {L}, P = {P}, Heun, float32; copy {copy_Bps / 1e9:.0f} GB/s; "

@@ -55,3 +55,33 @@ def test_refuses_a_file_without_the_table_and_an_unknown_unit():
         l2_ceiling.read_kernels("==PROF== nothing profiled\n")
     with pytest.raises(ValueError, match="furlong"):
         l2_ceiling.read_kernels("\n".join([HEADER, row(0, "k", "gpu__time_duration.sum", "furlong", "1")]))
+
+
+LOG = """  build__locals__force_and_torque_ac9c27a4_cuda_kernel_forward (14336, 1, 1)x(256, 1, 1), Context 1, Stream 13, Device 0, CC 9.0
+    Section: GPU Speed Of Light Throughput
+    Memory Throughput                 %        64.46
+    DRAM Throughput                   %        30.22
+    Duration                         us       202.66
+    L2 Cache Throughput               %        70.43
+    Section: Memory Workload Analysis
+    Memory Throughput                          Tbyte/s         1.01
+    L2 Hit Rate                                      %        76.44
+  build__locals__rate_update_4ff9b2f0_cuda_kernel_forward (14336, 1, 1)x(256, 1, 1), Context 1, Stream 13, Device 0, CC 9.0
+    DRAM Throughput                   %        38.53
+    Duration                         ms         0.35
+    L2 Cache Throughput               %        79.27
+    Memory Throughput                          Gbyte/s      1,290
+"""
+
+
+def test_reads_the_text_log_of_the_speed_of_light_section():
+    kernels = l2_ceiling.read_log("    force_and_torque    2/step    476.9 us/step\n" + LOG)
+    assert [k["name"] for k in kernels] == ["force_and_torque_ac9c27a4", "rate_update_4ff9b2f0"]
+    forces, rates = kernels
+    assert forces["gpu__time_duration.sum"] == pytest.approx(202.66e-6)
+    assert forces["lts__throughput.avg.pct_of_peak_sustained_elapsed"] == 70.43
+    assert forces["dram__throughput.avg.pct_of_peak_sustained_elapsed"] == 30.22  # not the 64.46 of the busiest unit
+    assert forces["dram_bytes"] == pytest.approx(1.01e12 * 202.66e-6)
+    assert rates["gpu__time_duration.sum"] == pytest.approx(0.35e-3) and rates["dram_bytes"] == pytest.approx(1.29e12 * 0.35e-3)
+    c = l2_ceiling.ceiling(kernels, floor_bytes=0.71e9, copy_Bps=3.004e12, node_evals=1.0)
+    assert c["l2_step_s"] == pytest.approx(202.66e-6 * 0.7043 + 0.35e-3 * 0.7927)
