@@ -9,6 +9,8 @@ python3 -c "import warp; print('warp', warp.__version__)" | tee -a "$OUT/gpu.txt
 for n in 14336 896 114688; do
   timeout 150 python3 scripts/l2_ceiling.py --cells $n --csv "$OUT/ncu_$n.csv" 2>&1 | grep -v "^Module\|^Warp " | tee "$OUT/l2_$n.log"
 done
+grep -q "L2's peak" "$OUT/l2_14336.log" || timeout 150 ncu --profile-from-start off --clock-control none \
+  --section SpeedOfLight --section MemoryWorkloadAnalysis python3 scripts/profile_step.py --cells 14336 > "$OUT/ncu_14336.log" 2>&1
 timeout 120 python3 scripts/bench.py --device cuda --cells 896 14336 --profile --csv "$OUT/bench.csv" 2>&1 \
   | grep -v "^Module" | tee "$OUT/bench.log"
 timeout 90 python3 scripts/run_timing.py paper --device cuda --profile-start --set numerics.integrator=rkl2 \
