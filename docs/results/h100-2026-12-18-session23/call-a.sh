@@ -6,7 +6,7 @@ set -uo pipefail
 export PYTHONPATH=/tmp/site:$PWD
 nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv | tee "$OUT/gpu.txt"
 python3 -c "import warp; print('warp', warp.__version__)" | tee -a "$OUT/gpu.txt"
-for n in 14336 896 114688; do
+for n in 14336 114688; do
   timeout 150 python3 scripts/l2_ceiling.py --cells $n --csv "$OUT/ncu_$n.csv" 2>&1 | grep -v "^Module\|^Warp " | tee "$OUT/l2_$n.log"
 done
 grep -q "L2's peak" "$OUT/l2_14336.log" || timeout 150 ncu --profile-from-start off --clock-control none \
