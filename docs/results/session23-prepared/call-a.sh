@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Session 23, call A (after scripts/stage_site.sh's two staging calls; run from a tree with kernels/ copied into
+# Session 23, call A, prepared and not run (after scripts/stage_site.sh's two staging calls; run from a tree with kernels/ copied into
 # warpcell/kernels): the L2 ceiling of a Heun step at the paper preset's patch (49), where the paper run's start goes
 # at P = 49, and a per-kernel profile; most wanted first, as the device time left may cut it short.
 set -uo pipefail

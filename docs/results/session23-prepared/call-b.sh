@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Session 23, call B (same warm machine as call A): Fig. 2 at the paper's size (896 cells on 400², 15 000 time
+# Session 23, call B, prepared and not run (same warm machine as call A): Fig. 2 at the paper's size (896 cells on 400², 15 000 time
 # units, patch 49), two replicas a point, eight runs at once on the one GPU.
 set -uo pipefail
 export PYTHONPATH=/tmp/site:$PWD
