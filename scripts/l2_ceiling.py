@@ -2,8 +2,9 @@
 the steps/s the step would reach if every kernel ran at the peak throughput of the L2 (or of DRAM), beside the copy
 roofline that ``bench.py`` reports against.
 
-The kernels' data flow moves each lattice field through the L2 once per patch node (a site lies under ~11 patches),
-which the roofline's floor counts once per site. So the L2, not DRAM, may bound them: this prints how far.
+The kernels' data flow moves each lattice field through the L2 once per patch node (a site lies under 11-13 patches
+at P = 45-49), which the roofline's floor counts once per site. So the L2, not DRAM, may bound them: this prints how
+far.
 
     python scripts/l2_ceiling.py --cells 14336 --csv ncu_14336.csv             # on the GPU machine: runs ncu
     python scripts/l2_ceiling.py --from-csv ncu_14336.csv --cells 14336 --copy-GBps 3003    # a saved run, anywhere
@@ -18,6 +19,7 @@ import csv
 import io
 import math
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -117,6 +119,7 @@ def ceiling(kernels: list[dict], floor_bytes: float, copy_Bps: float, node_evals
 
 
 def report(kernels: list[dict], c: dict, nodes_per_eval: float) -> str:
+    """A row per kernel (its traffic per patch node of its evaluation), then the step and its ceilings."""
     out = [f"{'kernel':34} {'us':>8} {'L2 %':>6} {'DRAM %':>7} {'hit %':>6} {'L2 B/node':>10} "
            f"{'rd':>6} {'wr':>6} {'red':>6} {'atom':>6} {'DRAM MB':>8}"]
     for k in kernels:
@@ -158,7 +161,12 @@ def main(argv=None):
     P = args.patch or bench.PAPER["patch"]
     L = int(round(400 * math.sqrt(args.cells / 896)))
     path = args.from_csv or args.csv or Path(f"ncu_{args.cells}.csv")
-    if args.from_csv is None and args.from_log is None:
+    live = args.from_csv is None and args.from_log is None
+    if live and shutil.which("ncu") is None:
+        sys.exit("l2_ceiling: no ncu on the PATH; run it on the GPU machine, or read a saved run with --from-csv/--from-log")
+    if not live and args.copy_GBps is None:
+        sys.exit("l2_ceiling: a saved run needs the card's copy bandwidth: give --copy-GBps (bench.py prints it)")
+    if live:
         if run_ncu(args.cells, path, CORE + EXTRA) != 0:
             print("l2_ceiling: ncu failed with the full counter list; again with the core counters", flush=True)
             if run_ncu(args.cells, path, CORE) != 0:
