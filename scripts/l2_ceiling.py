@@ -34,9 +34,11 @@ CORE = ["gpu__time_duration.sum", "lts__throughput.avg.pct_of_peak_sustained_ela
 EXTRA = ["lts__t_sectors_op_read.sum", "lts__t_sectors_op_write.sum", "lts__t_sectors_op_red.sum",
          "lts__t_sectors_op_atom.sum", "lts__t_sector_hit_rate.pct", "l1tex__throughput.avg.pct_of_peak_sustained_elapsed",
          "sm__throughput.avg.pct_of_peak_sustained_elapsed", "smsp__inst_executed.sum"]
-SCALE = {"": 1.0, "byte": 1.0, "Kbyte": 1e3, "Mbyte": 1e6, "Gbyte": 1e9, "nsecond": 1e-9, "usecond": 1e-6,
-         "msecond": 1e-3, "second": 1.0, "sector": 1.0, "Ksector": 1e3, "Msector": 1e6, "Gsector": 1e9, "%": 1.0,
-         "inst": 1.0, "Kinst": 1e3, "Minst": 1e6, "Ginst": 1e9}
+# ncu's units in base units: the CSV's (``--print-units base``) and the text log's abbreviations
+UNITS = {"": 1.0, "%": 1.0, "byte": 1.0, "Kbyte": 1e3, "Mbyte": 1e6, "Gbyte": 1e9, "sector": 1.0, "Ksector": 1e3,
+         "Msector": 1e6, "Gsector": 1e9, "inst": 1.0, "Kinst": 1e3, "Minst": 1e6, "Ginst": 1e9, "second": 1.0,
+         "nsecond": 1e-9, "usecond": 1e-6, "msecond": 1e-3, "ns": 1e-9, "us": 1e-6, "ms": 1e-3, "Gbyte/s": 1e9,
+         "Tbyte/s": 1e12}
 SECTOR = 32  # bytes
 # ncu's text log (``--section SpeedOfLight``, and MemoryWorkloadAnalysis for the DRAM bytes): a launch's header, its
 # rows, and the counters they are
@@ -45,8 +47,6 @@ ROW = re.compile(r"^\s+(\S.*?)\s{2,}(\S+)\s+([\d,.]+)$")
 SECTION_ROWS = {"Duration": "gpu__time_duration.sum", "L2 Cache Throughput": "lts__throughput.avg.pct_of_peak_sustained_elapsed",
                 "DRAM Throughput": "dram__throughput.avg.pct_of_peak_sustained_elapsed",
                 "L2 Hit Rate": "lts__t_sector_hit_rate.pct", "Memory Throughput": "dram_bytes_per_s"}
-TEXT_UNITS = {"%": 1.0, "ns": 1e-9, "us": 1e-6, "usecond": 1e-6, "ms": 1e-3, "msecond": 1e-3, "nsecond": 1e-9,
-              "Gbyte/s": 1e9, "Tbyte/s": 1e12}
 
 
 def run_ncu(cells: int, csv_path: Path, metrics: list[str]) -> int:
@@ -72,9 +72,9 @@ def read_kernels(text: str) -> list[dict]:
     for row in csv.DictReader(io.StringIO("\n".join(lines[start:]))):
         k = kernels.setdefault(row["ID"], {"name": short(row["Kernel Name"])})
         unit = row["Metric Unit"]
-        if unit not in SCALE:
+        if unit not in UNITS:
             raise ValueError(f"unit {unit!r} of {row['Metric Name']} is not one this script converts")
-        k[row["Metric Name"]] = float(row["Metric Value"].replace(",", "")) * SCALE[unit]
+        k[row["Metric Name"]] = float(row["Metric Value"].replace(",", "")) * UNITS[unit]
     out = [kernels[i] for i in sorted(kernels, key=int)]
     for k in out:
         k["dram_bytes"] = k["dram__bytes_read.sum"] + k["dram__bytes_write.sum"]
@@ -88,11 +88,11 @@ def read_log(text: str) -> list[dict]:
     for line in text.splitlines():
         if m := LAUNCH.match(line):
             kernels.append({"name": short(m.group(1)), "lts__t_sectors.sum": math.nan})
-        elif kernels and (m := ROW.match(line)) and m.group(1) in SECTION_ROWS and m.group(2) in TEXT_UNITS:
+        elif kernels and (m := ROW.match(line)) and m.group(1) in SECTION_ROWS and m.group(2) in UNITS:
             key = SECTION_ROWS[m.group(1)]
             if key == "dram_bytes_per_s" and m.group(2) == "%":
                 continue  # the SpeedOfLight section's "Memory Throughput" is a percentage of the busiest unit
-            kernels[-1][key] = float(m.group(3).replace(",", "")) * TEXT_UNITS[m.group(2)]
+            kernels[-1][key] = float(m.group(3).replace(",", "")) * UNITS[m.group(2)]
     if not kernels:
         raise ValueError("no kernel launches (a line 'name (grid)x(block), Context ...') in the log")
     for k in kernels:
