@@ -1,0 +1,52 @@
+"""scripts/gather_probe.py: tissue sums gathered per site from tile cell lists equal the engine's per-node scatter,
+for patches across the lattice's periodic edge and for replicas stacked along y, and a full list is reported."""
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+import warpcell
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
+import gather_probe  # noqa: E402
+
+PARAMS = {"R": 5.0, "lambda": 2.0, "gamma": 0.05, "mu": 3.0, "kappa": 0.3, "xi": 1.0, "zeta": 0.08, "K": 0.02,
+          "J": 0.05, "dt": 0.1, "integrator": "heun", "precision": "float32"}
+
+
+def _seeded(seed, device, n=9, L=(44, 38)):
+    sim = warpcell.Simulation.seeded(n, *L, PARAMS, seed=seed, random_angles=True, device=device)
+    sim.relax(2.0)
+    return sim
+
+
+def _check(sim):
+    scattered, gathered, g = gather_probe.scatter_and_gather(sim)
+    assert g.overflow() == 0
+    assert np.abs(scattered).max() > 0.5  # a real tissue, not zeros
+    np.testing.assert_allclose(gathered, scattered, rtol=0, atol=2e-6 * np.abs(scattered).max())
+    return g
+
+
+def test_gather_equals_scatter_across_the_periodic_edge(device):
+    sim = _seeded(5, device)
+    state = sim.state
+    origin = state.origin.numpy()
+    assert ((origin[:, 0] + state.patch > state.Lx) | (origin[:, 1] + state.patch > state.Ly)).any(), "no patch wraps"
+    g = _check(sim)
+    assert g.count.numpy().sum() >= state.n_cells  # every cell is listed at least once
+
+
+def test_gather_equals_scatter_for_stacked_replicas(device):
+    batch = warpcell.Simulation.batch([_seeded(5, device), _seeded(6, device)])
+    assert batch.stepper.rows == 2 * batch.state.Ly and batch.state.Ly % gather_probe.TILE_Y != 0  # a tile spans both
+    _check(batch)
+
+
+def test_a_list_too_short_is_reported(device):
+    """With lists one cell shorter than the fullest tile needs, the probe says so instead of summing a partial list."""
+    sim = _seeded(5, device)
+    most = int(gather_probe.scatter_and_gather(sim)[2].count.numpy().max())
+    assert gather_probe.scatter_and_gather(sim, capacity=most - 1)[2].overflow() == 1
+    assert gather_probe.main(["--device", device, "--cells", "56", "--repeats", "1", "--capacity", "8"]) == 1
