@@ -1,33 +1,36 @@
-"""Would tissue sums gathered per site beat sums reduced per patch node? One state, the sums two ways, timed.
+"""Would a data flow that works site by site beat the engine's per-cell one? One state, both ways, checked and timed.
 
 Issue 7's ≥ 50 % of the roofline needs about half of the L2's work per patch node (docs/BENCHMARKS.md, "The L2
-ceiling"), and much of that work is the lattice: each site lies under ≈ 11-13 patches, and every patch node of a
-step reduces into its site (``red.global.add.v4``) and reads it back. The alternative data flow this measures
-(option (b) of the issue's note) turns the reduction around:
+ceiling"), and much of that work is the lattice: each site lies under ≈ 11-13 patches, and every patch node of an
+evaluation reads its site's tissue sums and reduces into it (``red.global.add.v4``). Option (b) of the issue's note
+turns this around. The lattice is cut into tiles; each tile lists the cells whose patch covers any of its sites
+(``list_cells`` appends, ``sort_lists`` orders each list, so sums come out the same on every run); one thread per
+site then walks its tile's cells. Two kernels of that data flow, each beside the engine's kernel for the same work:
 
-- *scatter* (today): ``kernels/tissue.py``'s ``tissue_sums``, one block per cell, each node adding its (phi^2,
-  phi^4, phi Q) into its site; the lattice must be zeroed first (``clear_tissue``).
-- *gather*: the lattice in tiles of ``TILE_X`` x ``TILE_Y`` sites; each tile keeps the list of the cells whose
-  patch covers any of its sites (``list_cells`` appends, ``sort_lists`` orders each list so the sums do not depend
-  on the order of the appends); one thread per site then sums its tile's cells' nodes that lie on it and stores the
-  site once (``gather_sums``). No atomics on the lattice, nothing to clear, and the same result on every run.
+- *tissue sums*: the engine's ``tissue_sums`` (``kernels/tissue.py``: one block per cell, each node adding into its
+  site, on a zeroed lattice) against ``gather_sums`` (each site sums its cells' nodes and stores once: no atomics,
+  nothing to clear);
+- *forces and alignment torques*: the engine's ``force_and_torque`` without the tissue velocity (as at J = 0; it
+  reads the sums from the lattice) against ``site_forces``, which needs no lattice array at all: each site first
+  sums its cells' nodes, then adds each cell's terms, reduced over the tile into the cell's force.
 
-It checks the gather against the scatter (the same sums up to float rounding) and prints each kernel's GPU time:
+It checks the site-by-site results against the engine's (float rounding apart) and prints each kernel's GPU time,
+the time of one read of the patches at the copy bandwidth, and the list lengths: a site's thread walks every cell of
+its tile's list, also those whose patch misses the site.
 
     python scripts/gather_probe.py --device cuda --cells 14336 [--patch 49] [--repeats 20]
-
-A gather thread walks every cell of its tile's list, also those whose patch misses its site, so it pays for the
-list's size (printed, with the cells over each site) as well as for its nodes.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import functools
 import math
 import statistics
 import sys
 import time
+import types
 
 import numpy as np
 import warp as wp
@@ -35,141 +38,240 @@ import warp as wp
 wp.config.log_level = 30
 
 import warpcell  # noqa: E402
+from warpcell.kernels import forces  # noqa: E402
 
-TILE_X = 32  # sites of a tile along x: one warp reads a row of each listed patch, coalesced
-TILE_Y = 4
+TILES = {"cuda": (32, 4), "cpu": (1, 1)}  # sites of a tile (x, y): on CUDA one warp reads a row of each listed patch,
+# coalesced; a Warp CPU launch runs its threads one by one, with no block to reduce over, so there a tile is a site
 CAPACITY = 64  # cells a tile may list (default): at the paper's density and P = 49 a 32 x 4 tile lists ~22, at most ~30
 
 vec2 = wp.vec2f
+vec3 = wp.vec3f
 vec4 = wp.vec4f
 
 
-@wp.func
-def tile_span(start: int, P: int, L: int, offset: int, T: int, part: int):
-    """The tiles (of T sites, counted from the stacked lattice's row 0 for y) that the part-th (0 or 1) of the at most
-    two runs of 0..L a patch row from ``start`` covers holds, as a range [first, last + 1); the second run stops
-    before the first's tiles, so a tile shared by both (a lattice of fewer than two tiles) is listed once."""
-    first = (offset + start) // T
-    last = (offset + wp.min(start + P, L) - 1) // T
-    if part == 1:
-        last = wp.min((offset + start + P - L - 1) // T, first - 1)
-        first = offset // T
-        if start + P <= L:
-            last = first - 1  # no second run: the patch does not wrap
-    return first, last + 1
-
-
-@wp.kernel
-def list_cells(origin: wp.array2d(dtype=wp.int32), theta: wp.array(dtype=wp.float32), P: int, Lx: int, Ly: int,
-               tiles_x: int, count: wp.array(dtype=wp.int32), cells: wp.array2d(dtype=wp.int32),
-               director: wp.array(dtype=vec2)):
-    """Cell j appends itself to every tile its patch touches, and stores its (cos, sin) 2 theta for the gather."""
-    j = wp.tid()
-    x0 = origin[j, 0]
-    y0 = origin[j, 1]
-    row0 = origin[j, 2]
-    director[j] = vec2(wp.cos(2.0 * theta[j]), wp.sin(2.0 * theta[j]))
-    for part_y in range(2):
-        ty0, ty1 = tile_span(y0, P, Ly, row0, TILE_Y, part_y)
-        for ty in range(ty0, ty1):
-            for part_x in range(2):
-                tx0, tx1 = tile_span(x0, P, Lx, 0, TILE_X, part_x)
-                for tx in range(tx0, tx1):
-                    t = ty * tiles_x + tx
-                    slot = wp.atomic_add(count, t, 1)
-                    if slot < cells.shape[1]:
-                        cells[t, slot] = j
-
-
-@wp.kernel
-def sort_lists(count: wp.array(dtype=wp.int32), cells: wp.array2d(dtype=wp.int32)):
-    """Each tile's list in increasing cell order (insertion sort, ~24 entries): the appends' order varies."""
-    t = wp.tid()
-    n = wp.min(count[t], cells.shape[1])
-    for a in range(1, n):
-        v = cells[t, a]
-        b = a - 1
-        while b >= 0 and cells[t, b] > v:
-            cells[t, b + 1] = cells[t, b]
-            b -= 1
-        cells[t, b + 1] = v
-
-
 @functools.cache
-def build_gather(P: int):
-    """The gather for patch side P (a compile-time constant, as in the engine's patch kernels)."""
+def build(P: int, tile_x: int, tile_y: int):
+    """The probe's kernels for patch side P and tiles of tile_x x tile_y sites (compile-time constants, as in the
+    engine's patch kernels): list_cells, sort_lists, gather_sums, site_forces."""
+    sites = tile_x * tile_y
+
+    @wp.func
+    def tile_span(start: int, L: int, offset: int, T: int, part: int):
+        """The tiles (of T sites, counted from the stacked lattice's row 0 for y) that hold the part-th (0 or 1) of
+        the at most two runs of 0..L a patch row from ``start`` covers, as a range [first, last + 1); the second run
+        stops before the first's tiles, so a tile holding both (a lattice of fewer than two tiles) is listed once."""
+        first = (offset + start) // T
+        last = (offset + wp.min(start + P, L) - 1) // T
+        if part == 1:
+            last = wp.min((offset + start + P - L - 1) // T, first - 1)
+            first = offset // T
+            if start + P <= L:
+                last = first - 1  # no second run: the patch does not wrap
+        return first, last + 1
+
+    @wp.kernel
+    def list_cells(origin: wp.array2d(dtype=wp.int32), theta: wp.array(dtype=wp.float32), Lx: int, Ly: int,
+                   tiles_x: int, count: wp.array(dtype=wp.int32), cells: wp.array2d(dtype=wp.int32),
+                   director: wp.array(dtype=vec2)):
+        """Cell j appends itself to every tile its patch touches, and stores its (cos, sin) 2 theta for the
+        gathers."""
+        j = wp.tid()
+        x0 = origin[j, 0]
+        y0 = origin[j, 1]
+        row0 = origin[j, 2]
+        director[j] = vec2(wp.cos(2.0 * theta[j]), wp.sin(2.0 * theta[j]))
+        for part_y in range(2):
+            ty0, ty1 = tile_span(y0, Ly, row0, tile_y, part_y)
+            for ty in range(ty0, ty1):
+                for part_x in range(2):
+                    tx0, tx1 = tile_span(x0, Lx, 0, tile_x, part_x)
+                    for tx in range(tx0, tx1):
+                        t = ty * tiles_x + tx
+                        slot = wp.atomic_add(count, t, 1)
+                        if slot < cells.shape[1]:
+                            cells[t, slot] = j
+
+    @wp.kernel
+    def sort_lists(count: wp.array(dtype=wp.int32), cells: wp.array2d(dtype=wp.int32)):
+        """Each tile's list in increasing cell order (insertion sort, ~22 entries): the appends' order varies."""
+        t = wp.tid()
+        n = wp.min(count[t], cells.shape[1])
+        for a in range(1, n):
+            v = cells[t, a]
+            b = a - 1
+            while b >= 0 and cells[t, b] > v:
+                cells[t, b + 1] = cells[t, b]
+                b -= 1
+            cells[t, b + 1] = v
+
+    @wp.func
+    def site_of(tid: int, tiles_x: int):
+        """The tile of thread tid and its site (X, Y) on the stacked lattice."""
+        t = tid // sites
+        local = tid - t * sites
+        return t, (t % tiles_x) * tile_x + local % tile_x, (t // tiles_x) * tile_y + local // tile_x
+
+    @wp.func
+    def node_at(origin: wp.array2d(dtype=wp.int32), j: int, X: int, Y: int, Lx: int, Ly: int):
+        """Row and column of cell j's patch node on site (X, Y), and whether it has one there."""
+        dx = X - origin[j, 0]
+        if dx < 0:
+            dx += Lx
+        rel = Y - origin[j, 2]  # the site's row on cell j's replica: outside 0..Ly on another one
+        dy = rel - origin[j, 1]
+        if dy < 0:
+            dy += Ly
+        return dy, dx, dx < P and dy < P and rel >= 0 and rel < Ly
+
+    @wp.func
+    def site_sums(phi: wp.array(dtype=wp.float32), origin: wp.array2d(dtype=wp.int32), director: wp.array(dtype=vec2),
+                  count: wp.array(dtype=wp.int32), cells: wp.array2d(dtype=wp.int32), t: int, X: int, Y: int, Lx: int,
+                  Ly: int) -> vec4:
+        """(sum phi^2, sum phi^4, Qxx, Qxy) at site (X, Y) from its tile's cells."""
+        acc = vec4()
+        for m in range(wp.min(count[t], cells.shape[1])):
+            j = cells[t, m]
+            r, c, inside = node_at(origin, j, X, Y, Lx, Ly)
+            if inside:
+                p = phi[j * (P * P) + r * P + c]
+                p2 = p * p
+                q = director[j]
+                acc += vec4(p2, p2 * p2, p * q[0], p * q[1])
+        return acc
 
     @wp.kernel
     def gather_sums(phi: wp.array(dtype=wp.float32), origin: wp.array2d(dtype=wp.int32),
                     director: wp.array(dtype=vec2), count: wp.array(dtype=wp.int32),
                     cells: wp.array2d(dtype=wp.int32), Lx: int, Ly: int, rows: int, tiles_x: int,
                     sums: wp.array(dtype=vec4)):
-        """(sum phi^2, sum phi^4, Qxx, Qxy) at one site from its tile's cells, stored once."""
-        tid = wp.tid()
-        t = tid // (TILE_X * TILE_Y)
-        local = tid - t * (TILE_X * TILE_Y)
-        X = (t % tiles_x) * TILE_X + local % TILE_X
-        Y = (t // tiles_x) * TILE_Y + local // TILE_X
+        """The tissue sums of one site, stored once."""
+        t, X, Y = site_of(wp.tid(), tiles_x)
         if X < Lx and Y < rows:
-            acc = vec4()
-            for m in range(wp.min(count[t], cells.shape[1])):
-                j = cells[t, m]
-                dx = X - origin[j, 0]
-                if dx < 0:
-                    dx += Lx
-                rel = Y - origin[j, 2]  # the site's row on cell j's replica: outside 0..Ly on another one
-                dy = rel - origin[j, 1]
-                if dy < 0:
-                    dy += Ly
-                if dx < P and dy < P and rel >= 0 and rel < Ly:
-                    p = phi[j * (P * P) + dy * P + dx]
-                    p2 = p * p
-                    q = director[j]
-                    acc += vec4(p2, p2 * p2, p * q[0], p * q[1])
-            sums[Y * Lx + X] = acc
+            sums[Y * Lx + X] = site_sums(phi, origin, director, count, cells, t, X, Y, Lx, Ly)
 
-    return gather_sums
+    @wp.kernel
+    def site_forces(phi: wp.array(dtype=wp.float32), origin: wp.array2d(dtype=wp.int32),
+                    director: wp.array(dtype=vec2), count: wp.array(dtype=wp.int32),
+                    cells: wp.array2d(dtype=wp.int32), coefficients: wp.array2d(dtype=wp.float32), Lx: int, Ly: int,
+                    rows: int, tiles_x: int, rep_coef: float, force: wp.array(dtype=vec3)):
+        """The engine's force and alignment torque (``kernels/forces.py``: P grad phi_j + zeta Q . grad phi_j and
+        phi_j Q_j ^ Q), site by site: the site's tissue sums from its tile's cells, then each listed cell's terms at
+        the site, reduced over the tile and added into force[j] = (Fx, Fy, lambda tau). No lattice array at all."""
+        t, X, Y = site_of(wp.tid(), tiles_x)
+        on = X < Lx and Y < rows  # a site past the lattice's edge still takes part in the tile's reductions
+        q = vec4()
+        if on:
+            q = site_sums(phi, origin, director, count, cells, t, X, Y, Lx, Ly)
+        pv = rep_coef * (q[0] * q[0] - q[1])
+        for m in range(wp.min(count[t], cells.shape[1])):
+            j = cells[t, m]
+            r, c, inside = node_at(origin, j, X, Y, Lx, Ly)
+            f = vec3()
+            if on and inside:
+                k = j * (P * P) + r * P + c
+                e = float(0.0)
+                w = float(0.0)
+                n = float(0.0)
+                s = float(0.0)
+                if c < P - 1:
+                    e = phi[k + 1]
+                if c > 0:
+                    w = phi[k - 1]
+                if r < P - 1:
+                    n = phi[k + P]
+                if r > 0:
+                    s = phi[k - P]
+                gx = (e - w) * 0.5
+                gy = (n - s) * 0.5
+                zeta = coefficients[j, 0]
+                d = director[j]
+                f = vec3(pv * gx + zeta * (q[2] * gx + q[3] * gy), pv * gy + zeta * (q[3] * gx - q[2] * gy),
+                         phi[k] * (d[0] * q[3] - d[1] * q[2]))
+            total = wp.tile_sum(wp.tile(f, preserve_type=True))[0]
+            if t * sites == wp.tid():
+                wp.atomic_add(force, j, total)
+
+    return types.SimpleNamespace(list_cells=list_cells, sort_lists=sort_lists, gather_sums=gather_sums,
+                                 site_forces=site_forces)
 
 
 class Gather:
-    """The tiles' lists and the gather for one lattice, cell count and patch side."""
+    """The tiles' lists and the site-by-site kernels for one lattice, cell count and patch side."""
 
-    def __init__(self, N: int, P: int, Lx: int, Ly: int, rows: int, device, capacity: int = CAPACITY):
+    def __init__(self, N: int, P: int, Lx: int, Ly: int, rows: int, device, capacity: int = CAPACITY, tile=None):
+        """``tile``: (x, y) sites of a tile, default the device's (``TILES``)."""
         self.N, self.P, self.Lx, self.Ly, self.rows, self.device = N, P, Lx, Ly, rows, device
-        self.tiles_x, tiles_y = -(-Lx // TILE_X), -(-rows // TILE_Y)
-        self.tiles = self.tiles_x * tiles_y
+        self.tile = tuple(tile or TILES["cpu" if device.is_cpu else "cuda"])
+        self.tiles_x = -(-Lx // self.tile[0])
+        self.tiles = self.tiles_x * -(-rows // self.tile[1])
         self.count = wp.zeros(self.tiles, dtype=wp.int32, device=device)
         self.capacity = capacity
         self.cells = wp.zeros((self.tiles, capacity), dtype=wp.int32, device=device)
         self.director = wp.zeros(N, dtype=vec2, device=device)
-        self.kernel = build_gather(P)
+        self.force = wp.zeros(N, dtype=vec3, device=device)
+        self.k = build(P, *self.tile)
 
     def list(self, origin, theta) -> None:
         self.count.zero_()
-        wp.launch(list_cells, self.N, [origin, theta, self.P, self.Lx, self.Ly, self.tiles_x],
+        wp.launch(self.k.list_cells, self.N, [origin, theta, self.Lx, self.Ly, self.tiles_x],
                   [self.count, self.cells, self.director], device=self.device)
-        wp.launch(sort_lists, self.tiles, [], [self.count, self.cells], device=self.device)
+        wp.launch(self.k.sort_lists, self.tiles, [], [self.count, self.cells], device=self.device)
 
     def overflow(self) -> int:
         """The most cells any tile had to drop (0: every list is whole)."""
         return max(0, int(self.count.numpy().max()) - self.capacity)
 
+    def _launch(self, kernel, inputs, outputs) -> None:
+        sites = self.tile[0] * self.tile[1]
+        wp.launch(kernel, self.tiles * sites, inputs, outputs, device=self.device, block_dim=sites)
+
     def sums(self, phi_flat, origin, out) -> None:
-        wp.launch(self.kernel, self.tiles * TILE_X * TILE_Y,
-                  [phi_flat, origin, self.director, self.count, self.cells, self.Lx, self.Ly, self.rows, self.tiles_x],
-                  [out], device=self.device, block_dim=TILE_X * TILE_Y)
+        self._launch(self.k.gather_sums, [phi_flat, origin, self.director, self.count, self.cells, self.Lx, self.Ly,
+                                          self.rows, self.tiles_x], [out])
+
+    def forces(self, phi_flat, origin, coefficients, rep_coef) -> None:
+        self.force.zero_()
+        self._launch(self.k.site_forces, [phi_flat, origin, self.director, self.count, self.cells, coefficients,
+                                          self.Lx, self.Ly, self.rows, self.tiles_x, rep_coef], [self.force])
 
 
-def scatter_and_gather(sim, capacity: int = CAPACITY):
+def scatter_and_gather(sim, capacity: int = CAPACITY, tile=None):
     """The tissue sums of ``sim``'s state by the engine's scatter and by the gather: (scatter, gather, Gather)."""
     stepper, state = sim.stepper, sim.state
     stepper.prime(state)
     scattered = stepper.ws.tissue.sums.numpy().reshape(-1, 4)
-    g = Gather(state.n_cells, state.patch, stepper.Lx, stepper.Ly, stepper.rows, stepper.device, capacity)
+    g = Gather(state.n_cells, state.patch, stepper.Lx, stepper.Ly, stepper.rows, stepper.device, capacity, tile)
     g.list(state.origin, state.theta)
     out = wp.zeros(stepper.rows * stepper.Lx, dtype=vec4, device=stepper.device)
     g.sums(stepper.flat(state.phi), state.origin, out)
     return scattered, out.numpy(), g
+
+
+def engine_forces(sim):
+    """The engine's force kernel without the tissue velocity (J = 0: what the site-by-site forces compute), launched
+    on ``sim``'s state and its primed tissue sums: (launch, force (N, 2), torque (N,)); ``launch()`` reruns it."""
+    stepper, state, m = sim.stepper, sim.state, sim.model
+    stepper.prime(state)
+    terms = dataclasses.replace(stepper.kernels.terms, vorticity=False)
+    kernel = forces.build(wp.float32, terms, False, state.patch, stepper.block)
+    ws = stepper.ws
+
+    def launch():
+        stepper.launch_per_cell(kernel, [stepper.order, state.phi, state.theta, state.origin, stepper.Lx, stepper.Ly,
+                                         *ws.tissue.flat("sums"), stepper.coefficients,
+                                         float(2 * m.kappa / m.lambda_), float(1 / m.lambda_), float(1 / m.xi)],
+                                [ws.force, ws.torque, *ws.tissue.flat("velocity")])
+
+    launch()
+    return launch, ws.force.numpy(), ws.torque.numpy()
+
+
+def site_forces(sim, g: Gather):
+    """The site-by-site forces on ``sim``'s state (lists already made): (force (N, 2), torque (N,))."""
+    m = sim.model
+    g.forces(sim.stepper.flat(sim.state.phi), sim.state.origin, sim.stepper.coefficients, float(2 * m.kappa / m.lambda_))
+    f = g.force.numpy()
+    return f[:, :2], f[:, 2] / m.lambda_
 
 
 def kernel_times(launch, device, repeats: int) -> dict[str, float]:
@@ -208,42 +310,56 @@ def main(argv=None) -> int:
     ap.add_argument("--capacity", type=int, default=CAPACITY, help="cells a tile's list holds")
     args = ap.parse_args(argv)
     sys.path.insert(0, __file__.rsplit("/", 1)[0])
-    from bench import PAPER  # noqa: E402
+    from bench import PAPER, copy_bandwidth  # noqa: E402
 
     L = int(round(400 * math.sqrt(args.cells / 896)))
     params = {**PAPER, **({"patch": args.patch} if args.patch else {})}
-    sim = warpcell.Simulation.seeded(args.cells, L, L, params, seed=1, device=args.device)
+    sim = warpcell.Simulation.seeded(args.cells, L, L, params, seed=1, random_angles=True, device=args.device)
     sim.relax(1.0)
     scattered, gathered, g = scatter_and_gather(sim, args.capacity)
     if g.overflow():
         print(f"error: a tile has {g.overflow()} cells more than its list holds ({args.capacity}): raise --capacity",
               file=sys.stderr)
         return 1
-    err = float(np.abs(gathered - scattered).max() / np.abs(scattered).max())
     stepper, state = sim.stepper, sim.state
     P, N = state.patch, state.n_cells
-    print(f"{N} cells on {L}^2, P = {P}, {sim.device}; gather vs scatter: max |difference| / max |sum| = {err:.1e}")
+    def err(a, b):
+        return float(np.abs(a - b).max() / np.abs(b).max())
+
+    sums_err = err(gathered, scattered)
+    engine, force, torque = engine_forces(sim)
+    site_force, site_torque = site_forces(sim, g)
+    force_err, torque_err = err(site_force, force), err(site_torque, torque)
+    print(f"{N} cells on {L}^2, P = {P}, {sim.device}; site by site vs the engine, max |difference| / max |value|: "
+          f"sums {sums_err:.1e}, force {force_err:.1e}, torque {torque_err:.1e}")
     counts = g.count.numpy()
-    print(f"cells listed per tile ({TILE_X} x {TILE_Y}): mean {counts.mean():.1f}, max {counts.max()}; "
+    print(f"cells listed per tile ({g.tile[0]} x {g.tile[1]}): mean {counts.mean():.1f}, max {counts.max()}; "
           f"patches over a site: {N * P * P / (L * L):.1f}")
+    if sim.device.is_cuda:
+        patch_bytes = N * P * P * 4
+        print(f"one read of the patches ({patch_bytes / 1e6:.0f} MB) at the copy bandwidth: "
+              f"{patch_bytes / copy_bandwidth(sim.device) * 1e6:.1f} us")
     ws = stepper.ws
     out = wp.zeros(stepper.rows * stepper.Lx, dtype=vec4, device=sim.device)
+    phi = stepper.flat(state.phi)
+    rep_coef = float(2 * sim.model.kappa / sim.model.lambda_)
 
     def scatter():
         wp.launch(stepper.kernels.clear_tissue, stepper.rows * stepper.Lx, [], ws.tissue.arrays(), device=sim.device)
         stepper.launch_tissue_sums(stepper.kernels, state.phi, state.theta, state.origin)
 
-    def gather():
-        g.list(state.origin, state.theta)
-        g.sums(stepper.flat(state.phi), state.origin, out)
-
-    print(f"{'kernel':32s} {'us':>9s}")
-    for label, launch in (("scatter", scatter), ("gather", gather)):
+    runs = (("scatter sums (engine)", scatter),
+            ("gather sums, lists made", lambda: g.sums(phi, state.origin, out)),
+            ("forces (engine, J = 0)", engine),
+            ("forces site by site, lists made", lambda: g.forces(phi, state.origin, stepper.coefficients, rep_coef)),
+            ("making the lists", lambda: g.list(state.origin, state.theta)))
+    print(f"{'kernel':40s} {'us':>9s}")
+    for label, launch in runs:
         times = kernel_times(launch, sim.device, args.repeats)
         for name, t in times.items():
-            print(f"  {name:30s} {t:9.1f}")
-        print(f"{label + ' total':32s} {sum(times.values()):9.1f}")
-    return 0 if err < 1e-5 else 1
+            print(f"  {name:38s} {t:9.1f}")
+        print(f"{label:40s} {sum(times.values()):9.1f}")
+    return 0 if max(sums_err, force_err, torque_err) < 1e-4 else 1
 
 
 if __name__ == "__main__":

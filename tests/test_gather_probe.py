@@ -1,5 +1,6 @@
 """scripts/gather_probe.py: tissue sums gathered per site from tile cell lists equal the engine's per-node scatter,
-for patches across the lattice's periodic edge and for replicas stacked along y, and a full list is reported."""
+and forces and torques computed site by site equal the engine's per-cell ones, for patches across the lattice's
+periodic edge and for replicas stacked along y; a list too short is reported."""
 
 import sys
 from pathlib import Path
@@ -22,10 +23,18 @@ def _seeded(seed, device, n=9, L=(44, 38)):
 
 
 def _check(sim):
-    scattered, gathered, g = gather_probe.scatter_and_gather(sim)
-    assert g.overflow() == 0
-    assert np.abs(scattered).max() > 0.5  # a real tissue, not zeros
-    np.testing.assert_allclose(gathered, scattered, rtol=0, atol=2e-6 * np.abs(scattered).max())
+    """Sums with CUDA's tiles (a gather needs no block: the CPU runs them) and the device's; forces and torques with
+    the device's (on the CPU a tile is one site: a CPU launch has no block to reduce over)."""
+    for tile in (gather_probe.TILES["cuda"], None):
+        scattered, gathered, g = gather_probe.scatter_and_gather(sim, tile=tile)
+        assert g.overflow() == 0
+        assert np.abs(scattered).max() > 0.5  # a real tissue, not zeros
+        np.testing.assert_allclose(gathered, scattered, rtol=0, atol=2e-6 * np.abs(scattered).max())
+    _, force, torque = gather_probe.engine_forces(sim)
+    site_force, site_torque = gather_probe.site_forces(sim, g)
+    assert np.abs(force).max() > 1e-3 and np.abs(torque).max() > 1e-4  # cells pushed and turned
+    np.testing.assert_allclose(site_force, force, rtol=0, atol=1e-5 * np.abs(force).max())
+    np.testing.assert_allclose(site_torque, torque, rtol=0, atol=1e-5 * np.abs(torque).max())
     return g
 
 
@@ -40,7 +49,7 @@ def test_gather_equals_scatter_across_the_periodic_edge(device):
 
 def test_gather_equals_scatter_for_stacked_replicas(device):
     batch = warpcell.Simulation.batch([_seeded(5, device), _seeded(6, device)])
-    assert batch.stepper.rows == 2 * batch.state.Ly and batch.state.Ly % gather_probe.TILE_Y != 0  # a tile spans both
+    assert batch.stepper.rows == 2 * batch.state.Ly and batch.state.Ly % gather_probe.TILES["cuda"][1] != 0  # a tile spans both
     _check(batch)
 
 
