@@ -253,7 +253,9 @@ def engine_forces(sim):
     stepper, state, m = sim.stepper, sim.state, sim.model
     stepper.prime(state)
     terms = dataclasses.replace(stepper.kernels.terms, vorticity=False)
-    kernel = forces.build(wp.float32, terms, False, state.patch, stepper.block)
+    kernel = forces.build(wp.float32, terms, False, state.patch, stepper.block, ordered=stepper.ordered)
+    if stepper.ordered:
+        stepper.reorder(state)  # blocks in space order, as the engine steps at this size
     ws = stepper.ws
 
     def launch():
@@ -301,6 +303,11 @@ def kernel_times(launch, device, repeats: int) -> dict[str, float]:
     return {name: statistics.median(ts) for name, ts in per_name.items()}
 
 
+def err(a, b) -> float:
+    """max |a - b| / max |b|."""
+    return float(np.abs(a - b).max() / np.abs(b).max())
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--device", default="cuda")
@@ -308,6 +315,8 @@ def main(argv=None) -> int:
     ap.add_argument("--patch", type=int, default=None, help="patch side (default: the paper preset's)")
     ap.add_argument("--repeats", type=int, default=20)
     ap.add_argument("--capacity", type=int, default=CAPACITY, help="cells a tile's list holds")
+    ap.add_argument("--tiles", nargs="+", default=["32x4", "32x2", "32x1"],
+                    help="tile shapes (sites along x by y) to time on CUDA, each checked; the CPU's is 1x1")
     args = ap.parse_args(argv)
     sys.path.insert(0, __file__.rsplit("/", 1)[0])
     from bench import PAPER, copy_bandwidth  # noqa: E402
@@ -316,25 +325,10 @@ def main(argv=None) -> int:
     params = {**PAPER, **({"patch": args.patch} if args.patch else {})}
     sim = warpcell.Simulation.seeded(args.cells, L, L, params, seed=1, random_angles=True, device=args.device)
     sim.relax(1.0)
-    scattered, gathered, g = scatter_and_gather(sim, args.capacity)
-    if g.overflow():
-        print(f"error: a tile has {g.overflow()} cells more than its list holds ({args.capacity}): raise --capacity",
-              file=sys.stderr)
-        return 1
     stepper, state = sim.stepper, sim.state
     P, N = state.patch, state.n_cells
-    def err(a, b):
-        return float(np.abs(a - b).max() / np.abs(b).max())
-
-    sums_err = err(gathered, scattered)
     engine, force, torque = engine_forces(sim)
-    site_force, site_torque = site_forces(sim, g)
-    force_err, torque_err = err(site_force, force), err(site_torque, torque)
-    print(f"{N} cells on {L}^2, P = {P}, {sim.device}; site by site vs the engine, max |difference| / max |value|: "
-          f"sums {sums_err:.1e}, force {force_err:.1e}, torque {torque_err:.1e}")
-    counts = g.count.numpy()
-    print(f"cells listed per tile ({g.tile[0]} x {g.tile[1]}): mean {counts.mean():.1f}, max {counts.max()}; "
-          f"patches over a site: {N * P * P / (L * L):.1f}")
+    print(f"{N} cells on {L}^2, P = {P}, {sim.device}; patches over a site: {N * P * P / (L * L):.1f}")
     if sim.device.is_cuda:
         patch_bytes = N * P * P * 4
         print(f"one read of the patches ({patch_bytes / 1e6:.0f} MB) at the copy bandwidth: "
@@ -348,18 +342,33 @@ def main(argv=None) -> int:
         wp.launch(stepper.kernels.clear_tissue, stepper.rows * stepper.Lx, [], ws.tissue.arrays(), device=sim.device)
         stepper.launch_tissue_sums(stepper.kernels, state.phi, state.theta, state.origin)
 
-    runs = (("scatter sums (engine)", scatter),
-            ("gather sums, lists made", lambda: g.sums(phi, state.origin, out)),
-            ("forces (engine, J = 0)", engine),
-            ("forces site by site, lists made", lambda: g.forces(phi, state.origin, stepper.coefficients, rep_coef)),
-            ("making the lists", lambda: g.list(state.origin, state.theta)))
-    print(f"{'kernel':40s} {'us':>9s}")
-    for label, launch in runs:
+    def report(label, launch):
         times = kernel_times(launch, sim.device, args.repeats)
         for name, t in times.items():
             print(f"  {name:38s} {t:9.1f}")
         print(f"{label:40s} {sum(times.values()):9.1f}")
-    return 0 if max(sums_err, force_err, torque_err) < 1e-4 else 1
+
+    print(f"{'kernel':40s} {'us':>9s}")
+    report("scatter sums (engine)", scatter)
+    report("forces (engine, J = 0)", engine)
+    worst = 0.0
+    for tile in ([tuple(int(v) for v in t.split("x")) for t in args.tiles] if sim.device.is_cuda else [None]):
+        scattered, gathered, g = scatter_and_gather(sim, args.capacity, tile)
+        if g.overflow():
+            print(f"error: a {tile} tile has {g.overflow()} cells more than its list holds ({args.capacity}): "
+                  "raise --capacity", file=sys.stderr)
+            return 1
+        site_force, site_torque = site_forces(sim, g)
+        errs = (err(gathered, scattered), err(site_force, force), err(site_torque, torque))
+        worst = max(worst, *errs)
+        counts = g.count.numpy()
+        print(f"tiles of {g.tile[0]} x {g.tile[1]} sites: {counts.mean():.1f} cells listed a tile (at most "
+              f"{counts.max()}); max |difference| / max |value| against the engine: sums {errs[0]:.1e}, "
+              f"force {errs[1]:.1e}, torque {errs[2]:.1e}")
+        report("  gather sums, lists made", lambda: g.sums(phi, state.origin, out))
+        report("  forces site by site, lists made", lambda: g.forces(phi, state.origin, stepper.coefficients, rep_coef))
+        report("  making the lists", lambda: g.list(state.origin, state.theta))
+    return 0 if worst < 1e-4 else 1
 
 
 if __name__ == "__main__":
