@@ -12,7 +12,11 @@ site then walks its tile's cells. Two kernels of that data flow, each beside the
   nothing to clear);
 - *forces and alignment torques*: the engine's ``force_and_torque`` without the tissue velocity (as at J = 0; it
   reads the sums from the lattice) against ``site_forces``, which needs no lattice array at all: each site first
-  sums its cells' nodes, then adds each cell's terms, reduced over the tile into the cell's force.
+  sums its cells' nodes, then adds each cell's terms, reduced over the tile into the cell's force;
+- *an evaluation ending in Heun's predictor*: the engine's forces (with the tissue velocity's scatter) and rate
+  kernel (phi*, omega, the new areas, and the scatter of phi*'s sums for the next evaluation) against
+  ``site_forces`` then ``site_predict``, which gathers each site's sum phi^2 and tissue velocity v = sum phi_j F_j /
+  xi from its cells and scatters nothing: the next evaluation gathers its own sums.
 
 It checks the site-by-site results against the engine's (float rounding apart) and prints each kernel's GPU time,
 the time of one read of the patches at the copy bandwidth, and the list lengths: a site's thread walks every cell of
@@ -38,7 +42,10 @@ import warp as wp
 wp.config.log_level = 30
 
 import warpcell  # noqa: E402
-from warpcell.kernels import forces  # noqa: E402
+from warpcell.kernels.rates import Update  # noqa: E402
+from warpcell.kernels import forces, free_energy  # noqa: E402
+from warpcell.kernels.terms import Terms  # noqa: E402
+from warpcell.state import patch_buffer  # noqa: E402
 
 TILES = {"cuda": (32, 4), "cpu": (1, 1)}  # sites of a tile (x, y): on CUDA one warp reads a row of each listed patch,
 # coalesced; a Warp CPU launch runs its threads one by one, with no block to reduce over, so there a tile is a site
@@ -54,6 +61,7 @@ def build(P: int, tile_x: int, tile_y: int):
     """The probe's kernels for patch side P and tiles of tile_x x tile_y sites (compile-time constants, as in the
     engine's patch kernels): list_cells, sort_lists, gather_sums, site_forces."""
     sites = tile_x * tile_y
+    derivative, _ = free_energy.build(wp.float32, Terms())  # every term on, as in the paper's scene
 
     @wp.func
     def tile_span(start: int, L: int, offset: int, T: int, part: int):
@@ -191,8 +199,65 @@ def build(P: int, tile_x: int, tile_y: int):
             if t * sites == wp.tid():
                 wp.atomic_add(force, j, total)
 
+    @wp.kernel
+    def site_predict(phi: wp.array(dtype=wp.float32), origin: wp.array2d(dtype=wp.int32),
+                     count: wp.array(dtype=wp.int32), cells: wp.array2d(dtype=wp.int32),
+                     coefficients: wp.array2d(dtype=wp.float32), area: wp.array(dtype=wp.float32),
+                     force: wp.array2d(dtype=wp.float32), Lx: int, Ly: int, rows: int, tiles_x: int, area_coef: float,
+                     inv_A0: float, rep_coef: float, inv_xi: float, h: float, out_phi: wp.array(dtype=wp.float32),
+                     omega_area: wp.array(dtype=vec2)):
+        """Heun's predictor as the engine's rate kernel makes it (``kernels/rates.py``, ``Update.PREDICT``: phi* =
+        phi + h (-dF/dphi - u . grad phi) at every node, omega_i = sum v ^ grad phi_i, and the new area), site by
+        site: the site's sum phi^2 and tissue velocity v = sum phi_j F_j / xi from its tile's cells, then each cell's
+        node; omega and the new area reduced over the tile into omega_area[j] (zeroed). No lattice array: the next
+        evaluation's sums come from its own walk (``site_forces``), so there is no scatter of them here."""
+        t, X, Y = site_of(wp.tid(), tiles_x)
+        on = X < Lx and Y < rows
+        n_cells = wp.min(count[t], cells.shape[1])
+        s2 = float(0.0)
+        v = vec2()
+        if on:
+            for m in range(n_cells):
+                j = cells[t, m]
+                r, c, inside = node_at(origin, j, X, Y, Lx, Ly)
+                if inside:
+                    p = phi[j * (P * P) + r * P + c]
+                    s2 += p * p
+                    v += p * inv_xi * vec2(force[j, 0], force[j, 1])
+        for m in range(n_cells):
+            j = cells[t, m]
+            r, c, inside = node_at(origin, j, X, Y, Lx, Ly)
+            res = vec2()
+            if on and inside:
+                k = j * (P * P) + r * P + c
+                centre = phi[k]
+                e = float(0.0)
+                w = float(0.0)
+                n = float(0.0)
+                s = float(0.0)
+                if c < P - 1:
+                    e = phi[k + 1]
+                if c > 0:
+                    w = phi[k - 1]
+                if r < P - 1:
+                    n = phi[k + P]
+                if r > 0:
+                    s = phi[k - P]
+                gx = (e - w) * 0.5
+                gy = (n - s) * 0.5
+                area_term = area_coef * (1.0 - area[j] * inv_A0)
+                d = -derivative(centre, e + w + n + s - 4.0 * centre, s2, coefficients[j, 3], coefficients[j, 4],
+                                area_term, rep_coef)
+                d = d - inv_xi * (force[j, 0] * gx + force[j, 1] * gy)
+                new = centre + h * d
+                out_phi[k] = new
+                res = vec2(v[0] * gy - v[1] * gx, new * new)
+            total = wp.tile_sum(wp.tile(res, preserve_type=True))[0]
+            if t * sites == wp.tid():
+                wp.atomic_add(omega_area, j, total)
+
     return types.SimpleNamespace(list_cells=list_cells, sort_lists=sort_lists, gather_sums=gather_sums,
-                                 site_forces=site_forces)
+                                 site_forces=site_forces, site_predict=site_predict)
 
 
 class Gather:
@@ -209,6 +274,7 @@ class Gather:
         self.cells = wp.zeros((self.tiles, capacity), dtype=wp.int32, device=device)
         self.director = wp.zeros(N, dtype=vec2, device=device)
         self.force = wp.zeros(N, dtype=vec3, device=device)
+        self.omega_area = wp.zeros(N, dtype=vec2, device=device)
         self.k = build(P, *self.tile)
 
     def list(self, origin, theta) -> None:
@@ -229,22 +295,36 @@ class Gather:
         self._launch(self.k.gather_sums, [phi_flat, origin, self.director, self.count, self.cells, self.Lx, self.Ly,
                                           self.rows, self.tiles_x], [out])
 
+    def predict(self, phi_flat, origin, coefficients, area, force, model, h, out_flat) -> None:
+        """Heun's predictor from ``force`` (N, 2) and the areas ``area`` into out_flat and ``omega_area``."""
+        self.omega_area.zero_()
+        self._launch(self.k.site_predict,
+                     [phi_flat, origin, self.count, self.cells, coefficients, area, force, self.Lx, self.Ly, self.rows,
+                      self.tiles_x, float(4 * model.mu / model.A0), float(1 / model.A0),
+                      float(2 * model.kappa / model.lambda_), float(1 / model.xi), float(h)],
+                     [out_flat, self.omega_area])
+
     def forces(self, phi_flat, origin, coefficients, rep_coef) -> None:
         self.force.zero_()
         self._launch(self.k.site_forces, [phi_flat, origin, self.director, self.count, self.cells, coefficients,
                                           self.Lx, self.Ly, self.rows, self.tiles_x, rep_coef], [self.force])
 
 
+def host(a: wp.array) -> np.ndarray:
+    """A copy of ``a`` on the host: on the CPU device ``numpy()`` is a view, which later launches would change."""
+    return a.numpy().copy()
+
+
 def scatter_and_gather(sim, capacity: int = CAPACITY, tile=None):
     """The tissue sums of ``sim``'s state by the engine's scatter and by the gather: (scatter, gather, Gather)."""
     stepper, state = sim.stepper, sim.state
     stepper.prime(state)
-    scattered = stepper.ws.tissue.sums.numpy().reshape(-1, 4)
+    scattered = host(stepper.ws.tissue.sums).reshape(-1, 4)
     g = Gather(state.n_cells, state.patch, stepper.Lx, stepper.Ly, stepper.rows, stepper.device, capacity, tile)
     g.list(state.origin, state.theta)
     out = wp.zeros(stepper.rows * stepper.Lx, dtype=vec4, device=stepper.device)
     g.sums(stepper.flat(state.phi), state.origin, out)
-    return scattered, out.numpy(), g
+    return scattered, host(out), g
 
 
 def engine_forces(sim):
@@ -265,14 +345,49 @@ def engine_forces(sim):
                                 [ws.force, ws.torque, *ws.tissue.flat("velocity")])
 
     launch()
-    return launch, ws.force.numpy(), ws.torque.numpy()
+    return launch, host(ws.force), host(ws.torque)
+
+
+def engine_predictor(sim):
+    """One evaluation of the engine ending in Heun's predictor on ``sim``'s state (forces with the tissue velocity,
+    then the rate kernel): (launch, phi* (N, P, P), omega (N,), new area (N,), the areas and forces it read).
+    ``launch()`` reruns it on the same state (each run reads the sums the one before scattered: the same work)."""
+    stepper, state = sim.stepper, sim.state
+    stepper.invalidate()
+    stepper.prime(state)
+    ws = stepper.ws
+    area_in = wp.clone(ws.area)
+
+    def launch():
+        stepper.evaluate(state.phi, state.theta, state.origin, Update.PREDICT, h=sim.numerics.dt,
+                         out=(ws.phi_star, ws.theta_star))
+
+    launch()
+    out = (launch, host(ws.phi_star), host(ws.omega), host(ws.area), area_in, wp.clone(ws.force))
+    stepper.invalidate()  # the lattice sums now belong to phi*: the next step recomputes the state's
+    return out
+
+
+def site_predictor(sim, g: Gather, area, force):
+    """The site-by-site predictor on ``sim``'s state from the engine's areas and forces (lists already made):
+    (launch, phi* (N, P, P), omega (N,), new area (N,))."""
+    state = sim.state
+    out = patch_buffer(state.n_cells, state.patch, wp.float32, sim.device)
+
+    def launch():
+        g.predict(sim.stepper.flat(state.phi), state.origin, sim.stepper.coefficients, area, force, sim.model,
+                  sim.numerics.dt, sim.stepper.flat(out))
+
+    launch()
+    omega_area = host(g.omega_area)
+    return launch, host(out), omega_area[:, 0], omega_area[:, 1]
 
 
 def site_forces(sim, g: Gather):
     """The site-by-site forces on ``sim``'s state (lists already made): (force (N, 2), torque (N,))."""
     m = sim.model
     g.forces(sim.stepper.flat(sim.state.phi), sim.state.origin, sim.stepper.coefficients, float(2 * m.kappa / m.lambda_))
-    f = g.force.numpy()
+    f = host(g.force)
     return f[:, :2], f[:, 2] / m.lambda_
 
 
@@ -328,6 +443,7 @@ def main(argv=None) -> int:
     stepper, state = sim.stepper, sim.state
     P, N = state.patch, state.n_cells
     engine, force, torque = engine_forces(sim)
+    evaluation, phi_star, omega, area_new, area_in, force_in = engine_predictor(sim)
     print(f"{N} cells on {L}^2, P = {P}, {sim.device}; patches over a site: {N * P * P / (L * L):.1f}")
     if sim.device.is_cuda:
         patch_bytes = N * P * P * 4
@@ -351,6 +467,7 @@ def main(argv=None) -> int:
     print(f"{'kernel':40s} {'us':>9s}")
     report("scatter sums (engine)", scatter)
     report("forces (engine, J = 0)", engine)
+    report("an evaluation (engine: forces, predictor)", evaluation)
     worst = 0.0
     for tile in ([tuple(int(v) for v in t.split("x")) for t in args.tiles] if sim.device.is_cuda else [None]):
         scattered, gathered, g = scatter_and_gather(sim, args.capacity, tile)
@@ -359,14 +476,17 @@ def main(argv=None) -> int:
                   "raise --capacity", file=sys.stderr)
             return 1
         site_force, site_torque = site_forces(sim, g)
-        errs = (err(gathered, scattered), err(site_force, force), err(site_torque, torque))
+        predict, site_phi, site_omega, site_area = site_predictor(sim, g, area_in, force_in)
+        errs = (err(gathered, scattered), err(site_force, force), err(site_torque, torque), err(site_phi, phi_star),
+                err(site_omega, omega), err(site_area, area_new))
         worst = max(worst, *errs)
         counts = g.count.numpy()
         print(f"tiles of {g.tile[0]} x {g.tile[1]} sites: {counts.mean():.1f} cells listed a tile (at most "
               f"{counts.max()}); max |difference| / max |value| against the engine: sums {errs[0]:.1e}, "
-              f"force {errs[1]:.1e}, torque {errs[2]:.1e}")
+              f"force {errs[1]:.1e}, torque {errs[2]:.1e}, phi* {errs[3]:.1e}, omega {errs[4]:.1e}, new area {errs[5]:.1e}")
         report("  gather sums, lists made", lambda: g.sums(phi, state.origin, out))
         report("  forces site by site, lists made", lambda: g.forces(phi, state.origin, stepper.coefficients, rep_coef))
+        report("  predictor site by site, lists made", predict)
         report("  making the lists", lambda: g.list(state.origin, state.theta))
     return 0 if worst < 1e-4 else 1
 

@@ -1,5 +1,5 @@
 """scripts/gather_probe.py: tissue sums gathered per site from tile cell lists equal the engine's per-node scatter,
-and forces and torques computed site by site equal the engine's per-cell ones, for patches across the lattice's
+and forces, torques and Heun's predictor (phi*, omega, the new areas) computed site by site equal the engine's, for patches across the lattice's
 periodic edge and for replicas stacked along y; a list too short is reported."""
 
 import sys
@@ -35,6 +35,11 @@ def _check(sim):
     assert np.abs(force).max() > 1e-3 and np.abs(torque).max() > 1e-4  # cells pushed and turned
     np.testing.assert_allclose(site_force, force, rtol=0, atol=1e-5 * np.abs(force).max())
     np.testing.assert_allclose(site_torque, torque, rtol=0, atol=1e-5 * np.abs(torque).max())
+    _, phi_star, omega, area, area_in, force_in = gather_probe.engine_predictor(sim)
+    _, site_phi, site_omega, site_area = gather_probe.site_predictor(sim, g, area_in, force_in)
+    assert np.abs(phi_star - sim.state.phi.numpy()).max() > 1e-4 and np.abs(omega).max() > 1e-4  # it moved, spun
+    for site, engine in ((site_phi, phi_star), (site_omega, omega), (site_area, area)):
+        np.testing.assert_allclose(site, engine, rtol=0, atol=1e-5 * np.abs(engine).max())
     return g
 
 
