@@ -77,7 +77,7 @@ def build(P: int, tile_x: int, tile_y: int):
                 last = first - 1  # no second run: the patch does not wrap
         return first, last + 1
 
-    @wp.kernel
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def list_cells(origin: wp.array2d(dtype=wp.int32), theta: wp.array(dtype=wp.float32), Lx: int, Ly: int,
                    tiles_x: int, count: wp.array(dtype=wp.int32), cells: wp.array2d(dtype=wp.int32),
                    director: wp.array(dtype=vec2)):
@@ -99,7 +99,7 @@ def build(P: int, tile_x: int, tile_y: int):
                         if slot < cells.shape[1]:
                             cells[t, slot] = j
 
-    @wp.kernel
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def sort_lists(count: wp.array(dtype=wp.int32), cells: wp.array2d(dtype=wp.int32)):
         """Each tile's list in increasing cell order (insertion sort, ~22 entries): the appends' order varies."""
         t = wp.tid()
@@ -147,7 +147,7 @@ def build(P: int, tile_x: int, tile_y: int):
                 acc += vec4(p2, p2 * p2, p * q[0], p * q[1])
         return acc
 
-    @wp.kernel
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def gather_sums(phi: wp.array(dtype=wp.float32), origin: wp.array2d(dtype=wp.int32),
                     director: wp.array(dtype=vec2), count: wp.array(dtype=wp.int32),
                     cells: wp.array2d(dtype=wp.int32), Lx: int, Ly: int, rows: int, tiles_x: int,
@@ -157,7 +157,7 @@ def build(P: int, tile_x: int, tile_y: int):
         if X < Lx and Y < rows:
             sums[Y * Lx + X] = site_sums(phi, origin, director, count, cells, t, X, Y, Lx, Ly)
 
-    @wp.kernel
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def site_forces(phi: wp.array(dtype=wp.float32), origin: wp.array2d(dtype=wp.int32),
                     director: wp.array(dtype=vec2), count: wp.array(dtype=wp.int32),
                     cells: wp.array2d(dtype=wp.int32), coefficients: wp.array2d(dtype=wp.float32), Lx: int, Ly: int,
@@ -199,7 +199,7 @@ def build(P: int, tile_x: int, tile_y: int):
             if t * sites == wp.tid():
                 wp.atomic_add(force, j, total)
 
-    @wp.kernel
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def site_predict(phi: wp.array(dtype=wp.float32), origin: wp.array2d(dtype=wp.int32),
                      count: wp.array(dtype=wp.int32), cells: wp.array2d(dtype=wp.int32),
                      coefficients: wp.array2d(dtype=wp.float32), area: wp.array(dtype=wp.float32),
