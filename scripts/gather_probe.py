@@ -43,7 +43,7 @@ wp.config.log_level = 30
 
 import warpcell  # noqa: E402
 from warpcell.kernels.rates import Update  # noqa: E402
-from warpcell.kernels import forces, free_energy  # noqa: E402
+from warpcell.kernels import access, forces, free_energy, stencil  # noqa: E402
 from warpcell.kernels.terms import Terms  # noqa: E402
 from warpcell.state import patch_buffer  # noqa: E402
 
@@ -62,6 +62,9 @@ def build(P: int, tile_x: int, tile_y: int):
     engine's patch kernels): list_cells, sort_lists, gather_sums, site_forces."""
     sites = tile_x * tile_y
     derivative, _ = free_energy.build(wp.float32, Terms())  # every term on, as in the paper's scene
+    neighbourhood, laplacian, gradient = stencil.build(wp.float32, False)  # the engine's 5-point stencil
+    memory = access.build(wp.float32)
+    load, store = memory.load, memory.store  # contiguous flat patch buffers, as the engine indexes them
 
     @wp.func
     def tile_span(start: int, L: int, offset: int, T: int, part: int):
@@ -141,7 +144,7 @@ def build(P: int, tile_x: int, tile_y: int):
             j = cells[t, m]
             r, c, inside = node_at(origin, j, X, Y, Lx, Ly)
             if inside:
-                p = phi[j * (P * P) + r * P + c]
+                p = load(phi, j * (P * P) + r * P + c)
                 p2 = p * p
                 q = director[j]
                 acc += vec4(p2, p2 * p2, p * q[0], p * q[1])
@@ -177,24 +180,12 @@ def build(P: int, tile_x: int, tile_y: int):
             f = vec3()
             if on and inside:
                 k = j * (P * P) + r * P + c
-                e = float(0.0)
-                w = float(0.0)
-                n = float(0.0)
-                s = float(0.0)
-                if c < P - 1:
-                    e = phi[k + 1]
-                if c > 0:
-                    w = phi[k - 1]
-                if r < P - 1:
-                    n = phi[k + P]
-                if r > 0:
-                    s = phi[k - P]
-                gx = (e - w) * 0.5
-                gy = (n - s) * 0.5
+                hood = neighbourhood(phi, k, r, c, P)
+                g = gradient(hood)
                 zeta = coefficients[j, 0]
                 d = director[j]
-                f = vec3(pv * gx + zeta * (q[2] * gx + q[3] * gy), pv * gy + zeta * (q[3] * gx - q[2] * gy),
-                         phi[k] * (d[0] * q[3] - d[1] * q[2]))
+                f = vec3(pv * g[0] + zeta * (q[2] * g[0] + q[3] * g[1]), pv * g[1] + zeta * (q[3] * g[0] - q[2] * g[1]),
+                         hood[0] * (d[0] * q[3] - d[1] * q[2]))
             total = wp.tile_sum(wp.tile(f, preserve_type=True))[0]
             if t * sites == wp.tid():
                 wp.atomic_add(force, j, total)
@@ -221,7 +212,7 @@ def build(P: int, tile_x: int, tile_y: int):
                 j = cells[t, m]
                 r, c, inside = node_at(origin, j, X, Y, Lx, Ly)
                 if inside:
-                    p = phi[j * (P * P) + r * P + c]
+                    p = load(phi, j * (P * P) + r * P + c)
                     s2 += p * p
                     v += p * inv_xi * vec2(force[j, 0], force[j, 1])
         for m in range(n_cells):
@@ -230,28 +221,15 @@ def build(P: int, tile_x: int, tile_y: int):
             res = vec2()
             if on and inside:
                 k = j * (P * P) + r * P + c
-                centre = phi[k]
-                e = float(0.0)
-                w = float(0.0)
-                n = float(0.0)
-                s = float(0.0)
-                if c < P - 1:
-                    e = phi[k + 1]
-                if c > 0:
-                    w = phi[k - 1]
-                if r < P - 1:
-                    n = phi[k + P]
-                if r > 0:
-                    s = phi[k - P]
-                gx = (e - w) * 0.5
-                gy = (n - s) * 0.5
+                hood = neighbourhood(phi, k, r, c, P)
+                g = gradient(hood)
                 area_term = area_coef * (1.0 - area[j] * inv_A0)
-                d = -derivative(centre, e + w + n + s - 4.0 * centre, s2, coefficients[j, 3], coefficients[j, 4],
-                                area_term, rep_coef)
-                d = d - inv_xi * (force[j, 0] * gx + force[j, 1] * gy)
-                new = centre + h * d
-                out_phi[k] = new
-                res = vec2(v[0] * gy - v[1] * gx, new * new)
+                d = -derivative(hood[0], laplacian(hood), s2, coefficients[j, 3], coefficients[j, 4], area_term,
+                                rep_coef)
+                d = d - inv_xi * (force[j, 0] * g[0] + force[j, 1] * g[1])
+                new = hood[0] + h * d
+                store(out_phi, k, new)
+                res = vec2(v[0] * g[1] - v[1] * g[0], new * new)
             total = wp.tile_sum(wp.tile(res, preserve_type=True))[0]
             if t * sites == wp.tid():
                 wp.atomic_add(omega_area, j, total)
