@@ -23,6 +23,7 @@ the time of one read of the patches at the copy bandwidth, and the list lengths:
 its tile's list, also those whose patch misses the site.
 
     python scripts/gather_probe.py --device cuda --cells 14336 [--patch 49] [--repeats 20]
+    python scripts/gather_probe.py --instructions --tiles 32x4     # their machine code's loops, no GPU needed
 """
 
 from __future__ import annotations
@@ -396,6 +397,32 @@ def kernel_times(launch, device, repeats: int) -> dict[str, float]:
     return {name: statistics.median(ts) for name, ts in per_name.items()}
 
 
+def instructions(P: int, tiles) -> int:
+    """Registers and each loop's instructions of the site-by-site kernels, compiled for sm_90 without a GPU. A list
+    walk's loop body serves one or two list entries (the compiler unrolls some): count its loads to tell."""
+    import shutil
+    import tempfile
+    from pathlib import Path
+
+    import kernel_registers
+
+    ptxas = shutil.which("ptxas")
+    if ptxas is None or shutil.which("nvdisasm") is None:
+        print("error: --instructions needs ptxas and nvdisasm on PATH (the CUDA toolkit, or the nvidia-cuda-nvdisasm "
+              "wheel for nvdisasm)", file=sys.stderr)
+        return 1
+    with tempfile.TemporaryDirectory() as tmp:
+        for tile in tiles:
+            kernels = build(P, *tile)
+            for name in ("gather_sums", "site_forces", "site_predict"):
+                where = Path(tmp) / f"{tile[0]}x{tile[1]}-{name}"
+                regs, spills = kernel_registers.usage(getattr(kernels, name), ptxas, where, where / "kernel.cubin")
+                print(f"{tile[0]}x{tile[1]} {name}: {regs} registers, {spills} spill bytes")
+                for loop in kernel_registers.memory_order(where / "kernel.cubin", tile[0] * tile[1], P * P):
+                    print(f"    loop of {loop}")
+    return 0
+
+
 def err(a, b) -> float:
     """max |a - b| / max |b|."""
     return float(np.abs(a - b).max() / np.abs(b).max())
@@ -410,9 +437,15 @@ def main(argv=None) -> int:
     ap.add_argument("--capacity", type=int, default=CAPACITY, help="cells a tile's list holds")
     ap.add_argument("--tiles", nargs="+", default=["32x4", "32x2", "32x1"],
                     help="tile shapes (sites along x by y) to time on CUDA, each checked; the CPU's is 1x1")
+    ap.add_argument("--instructions", action="store_true",
+                    help="no run: the site-by-site kernels' machine code for sm_90 (ptxas, nvdisasm; no GPU needed), "
+                         "per loop, as scripts/kernel_registers.py --memory-order prints the engine's")
     args = ap.parse_args(argv)
     sys.path.insert(0, __file__.rsplit("/", 1)[0])
     from bench import PAPER, copy_bandwidth  # noqa: E402
+
+    if args.instructions:
+        return instructions(args.patch or PAPER["patch"], [tuple(int(v) for v in t.split("x")) for t in args.tiles])
 
     L = int(round(400 * math.sqrt(args.cells / 896)))
     params = {**PAPER, **({"patch": args.patch} if args.patch else {})}
