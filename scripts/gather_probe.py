@@ -4,8 +4,10 @@ Issue 7's ≥ 50 % of the roofline needs about half of the L2's work per patch n
 ceiling"), and much of that work is the lattice: each site lies under ≈ 11-13 patches, and every patch node of an
 evaluation reads its site's tissue sums and reduces into it (``red.global.add.v4``). Option (b) of the issue's note
 turns this around. The lattice is cut into tiles; each tile lists the cells whose patch covers any of its sites
-(``list_cells`` appends, ``sort_lists`` orders each list, so sums come out the same on every run); one thread per
-site then walks its tile's cells. Two kernels of that data flow, each beside the engine's kernel for the same work:
+(``list_cells`` appends, ``sort_lists`` orders each list, so sums come out the same on every run), and each entry
+gets a record of where the tile lies on that cell's patch (``entry_records``); one thread per site then walks its
+tile's records. Per-cell integrals are written per entry into shared memory and summed over the tile once, with one
+block barrier. Three kernels of that data flow, each beside the engine's kernel for the same work:
 
 - *tissue sums*: the engine's ``tissue_sums`` (``kernels/tissue.py``: one block per cell, each node adding into its
   site, on a zeroed lattice) against ``gather_sums`` (each site sums its cells' nodes and stores once: no atomics,
@@ -23,7 +25,7 @@ the time of one read of the patches at the copy bandwidth, and the list lengths:
 its tile's list, also those whose patch misses the site.
 
     python scripts/gather_probe.py --device cuda --cells 14336 [--patch 49] [--repeats 20]
-    python scripts/gather_probe.py --instructions --tiles 32x4     # their machine code's loops, no GPU needed
+    python scripts/gather_probe.py --instructions --tiles 32x2     # their machine code's loops, no GPU needed
 """
 
 from __future__ import annotations
@@ -48,19 +50,28 @@ from warpcell.kernels import access, forces, free_energy, stencil  # noqa: E402
 from warpcell.kernels.terms import Terms  # noqa: E402
 from warpcell.state import patch_buffer  # noqa: E402
 
-TILES = {"cuda": (32, 4), "cpu": (1, 1)}  # sites of a tile (x, y): on CUDA one warp reads a row of each listed patch,
+TILES = {"cuda": (32, 2), "cpu": (1, 1)}  # sites of a tile (x, y): on CUDA one warp reads a row of each listed patch,
 # coalesced; a Warp CPU launch runs its threads one by one, with no block to reduce over, so there a tile is a site
-CAPACITY = 64  # cells a tile may list (default): at the paper's density and P = 49 a 32 x 4 tile lists ~22, at most ~30
+CAPACITY = 40  # cells a tile may list (default): at the paper's density and P = 49 a 32 x 2 tile lists ~22, at most ~30
 
 vec2 = wp.vec2f
 vec3 = wp.vec3f
 vec4 = wp.vec4f
+vec4i = wp.types.vector(length=4, dtype=wp.int32)
+
+
+@wp.func_native("return a.data[k];")
+def load_record(a: wp.array(dtype=vec4i), k: int) -> vec4i: ...
+
+
+@wp.func_native("return a.data[k];")
+def load_info(a: wp.array(dtype=vec4), k: int) -> vec4: ...
 
 
 @functools.cache
-def build(P: int, tile_x: int, tile_y: int):
-    """The probe's kernels for patch side P and tiles of tile_x x tile_y sites (compile-time constants, as in the
-    engine's patch kernels): list_cells, sort_lists, gather_sums, site_forces."""
+def build(P: int, tile_x: int, tile_y: int, capacity: int):
+    """The probe's kernels for patch side P, tiles of tile_x x tile_y sites and lists of ``capacity`` cells (compile-
+    time constants, as in the engine's patch kernels: the shared-memory partials are capacity x sites)."""
     sites = tile_x * tile_y
     derivative, _ = free_energy.build(wp.float32, Terms())  # every term on, as in the paper's scene
     neighbourhood, laplacian, gradient = stencil.build(wp.float32, False)  # the engine's 5-point stencil
@@ -116,113 +127,135 @@ def build(P: int, tile_x: int, tile_y: int):
                 b -= 1
             cells[t, b + 1] = v
 
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
+    def entry_records(origin: wp.array2d(dtype=wp.int32), coefficients: wp.array2d(dtype=wp.float32),
+                      count: wp.array(dtype=wp.int32), cells: wp.array2d(dtype=wp.int32), Lx: int, Ly: int,
+                      tiles_x: int, director: wp.array(dtype=vec2), records: wp.array(dtype=vec4i),
+                      cell_info: wp.array(dtype=vec4)):
+        """Per tile and list entry, once per list: (cell j, flat index of the node of j under the tile's first site,
+        that node's column and row (either may be off the patch: negative or >= P)). A site (lx, ly) of the tile
+        then finds its node with one add and two unsigned compares (``covers``). The patch's wrap is folded in
+        here: a tile left of (below) the patch's origin by a whole tile sees it through the periodic edge, and no
+        tile sees both runs of one patch (``Gather`` asks Lx >= P + tile_x, Ly >= P + tile_y). Also each listed
+        cell's (cos 2 theta, sin 2 theta, zeta, 0), read by the walks in one load."""
+        t = wp.tid()
+        X = (t % tiles_x) * tile_x
+        Y = (t // tiles_x) * tile_y
+        for m in range(wp.min(count[t], capacity)):
+            j = cells[t, m]
+            dx = X - origin[j, 0]
+            if dx <= -tile_x:
+                dx += Lx
+            dy = Y - origin[j, 2] - origin[j, 1]
+            if dy <= -tile_y:
+                dy += Ly
+            records[t * capacity + m] = vec4i(j, j * (P * P) + dy * P + dx, dx, dy)
+            d = director[j]
+            cell_info[j] = vec4(d[0], d[1], coefficients[j, 0], 0.0)
+
     @wp.func
     def site_of(tid: int, tiles_x: int):
-        """The tile of thread tid and its site (X, Y) on the stacked lattice."""
+        """Thread tid's tile, its site (lx, ly) in the tile, and the site (X, Y) on the stacked lattice."""
         t = tid // sites
         local = tid - t * sites
-        return t, (t % tiles_x) * tile_x + local % tile_x, (t // tiles_x) * tile_y + local // tile_x
+        ly = local // tile_x
+        lx = local - ly * tile_x
+        return t, lx, ly, (t % tiles_x) * tile_x + lx, (t // tiles_x) * tile_y + ly
 
     @wp.func
-    def node_at(origin: wp.array2d(dtype=wp.int32), j: int, X: int, Y: int, Lx: int, Ly: int):
-        """Row and column of cell j's patch node on site (X, Y), and whether it has one there."""
-        dx = X - origin[j, 0]
-        if dx < 0:
-            dx += Lx
-        rel = Y - origin[j, 2]  # the site's row on cell j's replica: outside 0..Ly on another one
-        dy = rel - origin[j, 1]
-        if dy < 0:
-            dy += Ly
-        return dy, dx, dx < P and dy < P and rel >= 0 and rel < Ly
+    def covers(rec: vec4i, lx: int, ly: int) -> bool:
+        """Whether the record's patch has a node under site (lx, ly) of the tile."""
+        return wp.uint32(rec[2] + lx) < wp.uint32(P) and wp.uint32(rec[3] + ly) < wp.uint32(P)
 
     @wp.func
-    def site_sums(phi: wp.array(dtype=wp.float32), origin: wp.array2d(dtype=wp.int32), director: wp.array(dtype=vec2),
-                  count: wp.array(dtype=wp.int32), cells: wp.array2d(dtype=wp.int32), t: int, X: int, Y: int, Lx: int,
-                  Ly: int) -> vec4:
-        """(sum phi^2, sum phi^4, Qxx, Qxy) at site (X, Y) from its tile's cells."""
+    def site_sums(phi: wp.array(dtype=wp.float32), records: wp.array(dtype=vec4i), cell_info: wp.array(dtype=vec4),
+                  first: int, n: int, lx: int, ly: int) -> vec4:
+        """(sum phi^2, sum phi^4, Qxx, Qxy) at site (lx, ly) of a tile from its list's records[first:first + n]."""
         acc = vec4()
-        for m in range(wp.min(count[t], cells.shape[1])):
-            j = cells[t, m]
-            r, c, inside = node_at(origin, j, X, Y, Lx, Ly)
-            if inside:
-                p = load(phi, j * (P * P) + r * P + c)
+        for m in range(n):
+            rec = load_record(records, first + m)
+            if covers(rec, lx, ly):
+                p = load(phi, rec[1] + ly * P + lx)
+                q = load_info(cell_info, rec[0])
                 p2 = p * p
-                q = director[j]
                 acc += vec4(p2, p2 * p2, p * q[0], p * q[1])
         return acc
 
     @wp.kernel(module="unique", module_options={"enable_backward": False})
-    def gather_sums(phi: wp.array(dtype=wp.float32), origin: wp.array2d(dtype=wp.int32),
-                    director: wp.array(dtype=vec2), count: wp.array(dtype=wp.int32),
-                    cells: wp.array2d(dtype=wp.int32), Lx: int, Ly: int, rows: int, tiles_x: int,
-                    sums: wp.array(dtype=vec4)):
+    def gather_sums(phi: wp.array(dtype=wp.float32), records: wp.array(dtype=vec4i), cell_info: wp.array(dtype=vec4),
+                    count: wp.array(dtype=wp.int32), Lx: int, rows: int, tiles_x: int, sums: wp.array(dtype=vec4)):
         """The tissue sums of one site, stored once."""
-        t, X, Y = site_of(wp.tid(), tiles_x)
+        t, lx, ly, X, Y = site_of(wp.tid(), tiles_x)
         if X < Lx and Y < rows:
-            sums[Y * Lx + X] = site_sums(phi, origin, director, count, cells, t, X, Y, Lx, Ly)
+            sums[Y * Lx + X] = site_sums(phi, records, cell_info, t * capacity, wp.min(count[t], capacity), lx, ly)
 
     @wp.kernel(module="unique", module_options={"enable_backward": False})
-    def site_forces(phi: wp.array(dtype=wp.float32), origin: wp.array2d(dtype=wp.int32),
-                    director: wp.array(dtype=vec2), count: wp.array(dtype=wp.int32),
-                    cells: wp.array2d(dtype=wp.int32), coefficients: wp.array2d(dtype=wp.float32), Lx: int, Ly: int,
-                    rows: int, tiles_x: int, rep_coef: float, force: wp.array(dtype=vec3)):
+    def site_forces(phi: wp.array(dtype=wp.float32), records: wp.array(dtype=vec4i), cell_info: wp.array(dtype=vec4),
+                    count: wp.array(dtype=wp.int32), Lx: int, rows: int, tiles_x: int, rep_coef: float,
+                    force: wp.array(dtype=vec3)):
         """The engine's force and alignment torque (``kernels/forces.py``: P grad phi_j + zeta Q . grad phi_j and
         phi_j Q_j ^ Q), site by site: the site's tissue sums from its tile's cells, then each listed cell's terms at
-        the site, reduced over the tile and added into force[j] = (Fx, Fy, lambda tau). No lattice array at all."""
-        t, X, Y = site_of(wp.tid(), tiles_x)
-        on = X < Lx and Y < rows  # a site past the lattice's edge still takes part in the tile's reductions
+        the site into a shared-memory row per entry, summed over the tile's sites at the end and added into
+        force[j] = (Fx, Fy, lambda tau). No lattice array, and one block barrier for all entries."""
+        t, lx, ly, X, Y = site_of(wp.tid(), tiles_x)
+        local = ly * tile_x + lx
+        on = X < Lx and Y < rows  # a site past the lattice's edge still takes part in the tile's reduction
+        first = t * capacity
+        n = wp.min(count[t], capacity)
         q = vec4()
         if on:
-            q = site_sums(phi, origin, director, count, cells, t, X, Y, Lx, Ly)
+            q = site_sums(phi, records, cell_info, first, n, lx, ly)
         pv = rep_coef * (q[0] * q[0] - q[1])
-        for m in range(wp.min(count[t], cells.shape[1])):
-            j = cells[t, m]
-            r, c, inside = node_at(origin, j, X, Y, Lx, Ly)
+        partial = wp.tile_zeros(shape=(capacity, sites), dtype=vec3, storage="shared")
+        for m in range(n):
+            rec = load_record(records, first + m)
             f = vec3()
-            if on and inside:
-                k = j * (P * P) + r * P + c
-                hood = neighbourhood(phi, k, r, c, P)
+            if on and covers(rec, lx, ly):
+                k = rec[1] + ly * P + lx
+                hood = neighbourhood(phi, k, rec[3] + ly, rec[2] + lx, P)
                 g = gradient(hood)
-                zeta = coefficients[j, 0]
-                d = director[j]
+                info = load_info(cell_info, rec[0])
+                zeta = info[2]
                 f = vec3(pv * g[0] + zeta * (q[2] * g[0] + q[3] * g[1]), pv * g[1] + zeta * (q[3] * g[0] - q[2] * g[1]),
-                         hood[0] * (d[0] * q[3] - d[1] * q[2]))
-            total = wp.tile_sum(wp.tile(f, preserve_type=True))[0]
-            if t * sites == wp.tid():
-                wp.atomic_add(force, j, total)
+                         hood[0] * (info[0] * q[3] - info[1] * q[2]))
+            partial[m, local] = f  # by every thread: Warp follows a shared tile's store with a block barrier
+        total = wp.tile_sum(partial, axis=1)
+        for m in range(local, n, sites):
+            wp.atomic_add(force, load_record(records, first + m)[0], total[m])
 
     @wp.kernel(module="unique", module_options={"enable_backward": False})
-    def site_predict(phi: wp.array(dtype=wp.float32), origin: wp.array2d(dtype=wp.int32),
-                     count: wp.array(dtype=wp.int32), cells: wp.array2d(dtype=wp.int32),
+    def site_predict(phi: wp.array(dtype=wp.float32), records: wp.array(dtype=vec4i), count: wp.array(dtype=wp.int32),
                      coefficients: wp.array2d(dtype=wp.float32), area: wp.array(dtype=wp.float32),
-                     force: wp.array2d(dtype=wp.float32), Lx: int, Ly: int, rows: int, tiles_x: int, area_coef: float,
+                     force: wp.array2d(dtype=wp.float32), Lx: int, rows: int, tiles_x: int, area_coef: float,
                      inv_A0: float, rep_coef: float, inv_xi: float, h: float, out_phi: wp.array(dtype=wp.float32),
                      omega_area: wp.array(dtype=vec2)):
         """Heun's predictor as the engine's rate kernel makes it (``kernels/rates.py``, ``Update.PREDICT``: phi* =
         phi + h (-dF/dphi - u . grad phi) at every node, omega_i = sum v ^ grad phi_i, and the new area), site by
         site: the site's sum phi^2 and tissue velocity v = sum phi_j F_j / xi from its tile's cells, then each cell's
-        node; omega and the new area reduced over the tile into omega_area[j] (zeroed). No lattice array: the next
-        evaluation's sums come from its own walk (``site_forces``), so there is no scatter of them here."""
-        t, X, Y = site_of(wp.tid(), tiles_x)
+        node; omega and the new area summed over the tile as in ``site_forces``, into omega_area[j] (zeroed). No
+        lattice array: the next evaluation's sums come from its own walk, so nothing is scattered here."""
+        t, lx, ly, X, Y = site_of(wp.tid(), tiles_x)
+        local = ly * tile_x + lx
         on = X < Lx and Y < rows
-        n_cells = wp.min(count[t], cells.shape[1])
+        first = t * capacity
+        n = wp.min(count[t], capacity)
         s2 = float(0.0)
         v = vec2()
         if on:
-            for m in range(n_cells):
-                j = cells[t, m]
-                r, c, inside = node_at(origin, j, X, Y, Lx, Ly)
-                if inside:
-                    p = load(phi, j * (P * P) + r * P + c)
+            for m in range(n):
+                rec = load_record(records, first + m)
+                if covers(rec, lx, ly):
+                    p = load(phi, rec[1] + ly * P + lx)
                     s2 += p * p
-                    v += p * inv_xi * vec2(force[j, 0], force[j, 1])
-        for m in range(n_cells):
-            j = cells[t, m]
-            r, c, inside = node_at(origin, j, X, Y, Lx, Ly)
+                    v += p * inv_xi * vec2(force[rec[0], 0], force[rec[0], 1])
+        partial = wp.tile_zeros(shape=(capacity, sites), dtype=vec2, storage="shared")
+        for m in range(n):
+            rec = load_record(records, first + m)
             res = vec2()
-            if on and inside:
-                k = j * (P * P) + r * P + c
-                hood = neighbourhood(phi, k, r, c, P)
+            if on and covers(rec, lx, ly):
+                j = rec[0]
+                k = rec[1] + ly * P + lx
+                hood = neighbourhood(phi, k, rec[3] + ly, rec[2] + lx, P)
                 g = gradient(hood)
                 area_term = area_coef * (1.0 - area[j] * inv_A0)
                 d = -derivative(hood[0], laplacian(hood), s2, coefficients[j, 3], coefficients[j, 4], area_term,
@@ -231,12 +264,13 @@ def build(P: int, tile_x: int, tile_y: int):
                 new = hood[0] + h * d
                 store(out_phi, k, new)
                 res = vec2(v[0] * g[1] - v[1] * g[0], new * new)
-            total = wp.tile_sum(wp.tile(res, preserve_type=True))[0]
-            if t * sites == wp.tid():
-                wp.atomic_add(omega_area, j, total)
+            partial[m, local] = res  # by every thread (the store's block barrier)
+        total = wp.tile_sum(partial, axis=1)
+        for m in range(local, n, sites):
+            wp.atomic_add(omega_area, load_record(records, first + m)[0], total[m])
 
-    return types.SimpleNamespace(list_cells=list_cells, sort_lists=sort_lists, gather_sums=gather_sums,
-                                 site_forces=site_forces, site_predict=site_predict)
+    return types.SimpleNamespace(list_cells=list_cells, sort_lists=sort_lists, entry_records=entry_records,
+                                 gather_sums=gather_sums, site_forces=site_forces, site_predict=site_predict)
 
 
 class Gather:
@@ -246,21 +280,32 @@ class Gather:
         """``tile``: (x, y) sites of a tile, default the device's (``TILES``)."""
         self.N, self.P, self.Lx, self.Ly, self.rows, self.device = N, P, Lx, Ly, rows, device
         self.tile = tuple(tile or TILES["cpu" if device.is_cpu else "cuda"])
-        self.tiles_x = -(-Lx // self.tile[0])
-        self.tiles = self.tiles_x * -(-rows // self.tile[1])
+        tx, ty = self.tile
+        if Lx < P + tx or Ly < P + ty or Ly % ty:
+            raise ValueError(f"tiles of {tx} x {ty} sites need Lx >= P + {tx}, Ly >= P + {ty} and Ly a multiple of "
+                             f"{ty} (lattice {Lx} x {Ly}, P = {P}): choose a smaller tile")
+        self.tiles_x = -(-Lx // tx)
+        self.tiles = self.tiles_x * (rows // ty)
         self.count = wp.zeros(self.tiles, dtype=wp.int32, device=device)
         self.capacity = capacity
         self.cells = wp.zeros((self.tiles, capacity), dtype=wp.int32, device=device)
+        self.records = wp.zeros(self.tiles * capacity, dtype=vec4i, device=device)
         self.director = wp.zeros(N, dtype=vec2, device=device)
+        self.cell_info = wp.zeros(N, dtype=vec4, device=device)
         self.force = wp.zeros(N, dtype=vec3, device=device)
         self.omega_area = wp.zeros(N, dtype=vec2, device=device)
-        self.k = build(P, *self.tile)
+        self.k = build(P, tx, ty, capacity)
 
-    def list(self, origin, theta) -> None:
+    def list(self, origin, theta, coefficients) -> None:
+        """The tiles' lists and their records for the state's origins and angles (once per step in a data flow of
+        this kind: origins move only at a step's end; the angles' records once per evaluation)."""
         self.count.zero_()
         wp.launch(self.k.list_cells, self.N, [origin, theta, self.Lx, self.Ly, self.tiles_x],
                   [self.count, self.cells, self.director], device=self.device)
         wp.launch(self.k.sort_lists, self.tiles, [], [self.count, self.cells], device=self.device)
+        wp.launch(self.k.entry_records, self.tiles, [origin, coefficients, self.count, self.cells, self.Lx, self.Ly,
+                                                     self.tiles_x, self.director], [self.records, self.cell_info],
+                  device=self.device)
 
     def overflow(self) -> int:
         """The most cells any tile had to drop (0: every list is whole)."""
@@ -270,23 +315,23 @@ class Gather:
         sites = self.tile[0] * self.tile[1]
         wp.launch(kernel, self.tiles * sites, inputs, outputs, device=self.device, block_dim=sites)
 
-    def sums(self, phi_flat, origin, out) -> None:
-        self._launch(self.k.gather_sums, [phi_flat, origin, self.director, self.count, self.cells, self.Lx, self.Ly,
-                                          self.rows, self.tiles_x], [out])
+    def sums(self, phi_flat, out) -> None:
+        self._launch(self.k.gather_sums, [phi_flat, self.records, self.cell_info, self.count, self.Lx, self.rows,
+                                          self.tiles_x], [out])
 
-    def predict(self, phi_flat, origin, coefficients, area, force, model, h, out_flat) -> None:
+    def forces(self, phi_flat, rep_coef) -> None:
+        self.force.zero_()
+        self._launch(self.k.site_forces, [phi_flat, self.records, self.cell_info, self.count, self.Lx, self.rows,
+                                          self.tiles_x, rep_coef], [self.force])
+
+    def predict(self, phi_flat, coefficients, area, force, model, h, out_flat) -> None:
         """Heun's predictor from ``force`` (N, 2) and the areas ``area`` into out_flat and ``omega_area``."""
         self.omega_area.zero_()
         self._launch(self.k.site_predict,
-                     [phi_flat, origin, self.count, self.cells, coefficients, area, force, self.Lx, self.Ly, self.rows,
-                      self.tiles_x, float(4 * model.mu / model.A0), float(1 / model.A0),
-                      float(2 * model.kappa / model.lambda_), float(1 / model.xi), float(h)],
+                     [phi_flat, self.records, self.count, coefficients, area, force, self.Lx, self.rows, self.tiles_x,
+                      float(4 * model.mu / model.A0), float(1 / model.A0), float(2 * model.kappa / model.lambda_),
+                      float(1 / model.xi), float(h)],
                      [out_flat, self.omega_area])
-
-    def forces(self, phi_flat, origin, coefficients, rep_coef) -> None:
-        self.force.zero_()
-        self._launch(self.k.site_forces, [phi_flat, origin, self.director, self.count, self.cells, coefficients,
-                                          self.Lx, self.Ly, self.rows, self.tiles_x, rep_coef], [self.force])
 
 
 def host(a: wp.array) -> np.ndarray:
@@ -300,9 +345,9 @@ def scatter_and_gather(sim, capacity: int = CAPACITY, tile=None):
     stepper.prime(state)
     scattered = host(stepper.ws.tissue.sums).reshape(-1, 4)
     g = Gather(state.n_cells, state.patch, stepper.Lx, stepper.Ly, stepper.rows, stepper.device, capacity, tile)
-    g.list(state.origin, state.theta)
+    g.list(state.origin, state.theta, stepper.coefficients)
     out = wp.zeros(stepper.rows * stepper.Lx, dtype=vec4, device=stepper.device)
-    g.sums(stepper.flat(state.phi), state.origin, out)
+    g.sums(stepper.flat(state.phi), out)
     return scattered, host(out), g
 
 
@@ -354,8 +399,8 @@ def site_predictor(sim, g: Gather, area, force):
     out = patch_buffer(state.n_cells, state.patch, wp.float32, sim.device)
 
     def launch():
-        g.predict(sim.stepper.flat(state.phi), state.origin, sim.stepper.coefficients, area, force, sim.model,
-                  sim.numerics.dt, sim.stepper.flat(out))
+        g.predict(sim.stepper.flat(state.phi), sim.stepper.coefficients, area, force, sim.model, sim.numerics.dt,
+                  sim.stepper.flat(out))
 
     launch()
     omega_area = host(g.omega_area)
@@ -365,7 +410,7 @@ def site_predictor(sim, g: Gather, area, force):
 def site_forces(sim, g: Gather):
     """The site-by-site forces on ``sim``'s state (lists already made): (force (N, 2), torque (N,))."""
     m = sim.model
-    g.forces(sim.stepper.flat(sim.state.phi), sim.state.origin, sim.stepper.coefficients, float(2 * m.kappa / m.lambda_))
+    g.forces(sim.stepper.flat(sim.state.phi), float(2 * m.kappa / m.lambda_))
     f = host(g.force)
     return f[:, :2], f[:, 2] / m.lambda_
 
@@ -413,7 +458,7 @@ def instructions(P: int, tiles) -> int:
         return 1
     with tempfile.TemporaryDirectory() as tmp:
         for tile in tiles:
-            kernels = build(P, *tile)
+            kernels = build(P, *tile, CAPACITY)
             for name in ("gather_sums", "site_forces", "site_predict"):
                 where = Path(tmp) / f"{tile[0]}x{tile[1]}-{name}"
                 regs, spills = kernel_registers.usage(getattr(kernels, name), ptxas, where, where / "kernel.cubin")
@@ -435,7 +480,7 @@ def main(argv=None) -> int:
     ap.add_argument("--patch", type=int, default=None, help="patch side (default: the paper preset's)")
     ap.add_argument("--repeats", type=int, default=20)
     ap.add_argument("--capacity", type=int, default=CAPACITY, help="cells a tile's list holds")
-    ap.add_argument("--tiles", nargs="+", default=["32x4", "32x2", "32x1"],
+    ap.add_argument("--tiles", nargs="+", default=["32x2", "32x1", "16x2"],
                     help="tile shapes (sites along x by y) to time on CUDA, each checked; the CPU's is 1x1")
     ap.add_argument("--instructions", action="store_true",
                     help="no run: the site-by-site kernels' machine code for sm_90 (ptxas, nvdisasm; no GPU needed), "
@@ -495,10 +540,10 @@ def main(argv=None) -> int:
         print(f"tiles of {g.tile[0]} x {g.tile[1]} sites: {counts.mean():.1f} cells listed a tile (at most "
               f"{counts.max()}); max |difference| / max |value| against the engine: sums {errs[0]:.1e}, "
               f"force {errs[1]:.1e}, torque {errs[2]:.1e}, phi* {errs[3]:.1e}, omega {errs[4]:.1e}, new area {errs[5]:.1e}")
-        report("  gather sums, lists made", lambda: g.sums(phi, state.origin, out))
-        report("  forces site by site, lists made", lambda: g.forces(phi, state.origin, stepper.coefficients, rep_coef))
+        report("  gather sums, lists made", lambda: g.sums(phi, out))
+        report("  forces site by site, lists made", lambda: g.forces(phi, rep_coef))
         report("  predictor site by site, lists made", predict)
-        report("  making the lists", lambda: g.list(state.origin, state.theta))
+        report("  making the lists", lambda: g.list(state.origin, state.theta, stepper.coefficients))
     return 0 if worst < 1e-4 else 1
 
 

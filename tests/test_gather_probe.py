@@ -1,6 +1,9 @@
 """scripts/gather_probe.py: tissue sums gathered per site from tile cell lists equal the engine's per-node scatter,
-and forces, torques and Heun's predictor (phi*, omega, the new areas) computed site by site equal the engine's, for patches across the lattice's
-periodic edge and for replicas stacked along y; a list too short is reported."""
+and forces, torques and Heun's predictor (phi*, omega, the new areas) computed site by site equal the engine's, for
+patches across the lattice's periodic edge, a lattice that is no whole number of tiles wide, and replicas stacked
+along y; a list too short and tiles that would straddle two replicas are refused."""
+
+import pytest
 
 import sys
 from pathlib import Path
@@ -16,7 +19,9 @@ PARAMS = {"R": 5.0, "lambda": 2.0, "gamma": 0.05, "mu": 3.0, "kappa": 0.3, "xi":
           "J": 0.05, "dt": 0.1, "integrator": "heun", "precision": "float32"}
 
 
-def _seeded(seed, device, n=9, L=(44, 38)):
+def _seeded(seed, device, n=12, L=(60, 38)):
+    """A tissue on a lattice that CUDA's tiles (32 x 2) fit: Lx >= P + 32 (P = 23), Ly even, Lx not a multiple
+    of 32."""
     sim = warpcell.Simulation.seeded(n, *L, PARAMS, seed=seed, random_angles=True, device=device)
     sim.relax(2.0)
     return sim
@@ -54,8 +59,10 @@ def test_gather_equals_scatter_across_the_periodic_edge(device):
 
 def test_gather_equals_scatter_for_stacked_replicas(device):
     batch = warpcell.Simulation.batch([_seeded(5, device), _seeded(6, device)])
-    assert batch.stepper.rows == 2 * batch.state.Ly and batch.state.Ly % gather_probe.TILES["cuda"][1] != 0  # a tile spans both
+    assert batch.stepper.rows == 2 * batch.state.Ly
     _check(batch)
+    with pytest.raises(ValueError, match="Ly a multiple of 4"):  # 38 rows: a tile of 4 would span both replicas
+        gather_probe.scatter_and_gather(batch, tile=(32, 4))
 
 
 def test_a_list_too_short_is_reported(device):
@@ -63,4 +70,5 @@ def test_a_list_too_short_is_reported(device):
     sim = _seeded(5, device)
     most = int(gather_probe.scatter_and_gather(sim)[2].count.numpy().max())
     assert gather_probe.scatter_and_gather(sim, capacity=most - 1)[2].overflow() == 1
-    assert gather_probe.main(["--device", device, "--cells", "56", "--repeats", "1", "--capacity", "8"]) == 1
+    assert gather_probe.main(["--device", device, "--cells", "56", "--repeats", "1", "--capacity", "8",
+                              "--tiles", "32x2"]) == 1
