@@ -6,8 +6,8 @@ evaluation reads its site's tissue sums and reduces into it (``red.global.add.v4
 turns this around. The lattice is cut into tiles; each tile lists the cells whose patch covers any of its sites
 (``list_cells`` appends, ``sort_lists`` orders each list, so sums come out the same on every run), and each entry
 gets a record of where the tile lies on that cell's patch (``entry_records``); one thread per site then walks its
-tile's records. Per-cell integrals are written per entry into shared memory and summed over the tile once, with one
-block barrier. Three kernels of that data flow, each beside the engine's kernel for the same work:
+tile's records. Per-cell integrals are written per entry into shared memory (Warp puts a block barrier after each
+such store) and summed over the tile once. Three kernels of that data flow, each beside the engine's kernel for the same work:
 
 - *tissue sums*: the engine's ``tissue_sums`` (``kernels/tissue.py``: one block per cell, each node adding into its
   site, on a zeroed lattice) against ``gather_sums`` (each site sums its cells' nodes and stores once: no atomics,
@@ -45,8 +45,8 @@ import warp as wp
 wp.config.log_level = 30
 
 import warpcell  # noqa: E402
-from warpcell.kernels.rates import Update  # noqa: E402
 from warpcell.kernels import access, forces, free_energy, stencil  # noqa: E402
+from warpcell.kernels.rates import Update  # noqa: E402
 from warpcell.kernels.terms import Terms  # noqa: E402
 from warpcell.state import patch_buffer  # noqa: E402
 
@@ -93,16 +93,16 @@ def build(P: int, tile_x: int, tile_y: int, capacity: int):
         return first, last + 1
 
     @wp.kernel(module="unique", module_options={"enable_backward": False})
-    def list_cells(origin: wp.array2d(dtype=wp.int32), theta: wp.array(dtype=wp.float32), Lx: int, Ly: int,
-                   tiles_x: int, count: wp.array(dtype=wp.int32), cells: wp.array2d(dtype=wp.int32),
-                   director: wp.array(dtype=vec2)):
-        """Cell j appends itself to every tile its patch touches, and stores its (cos, sin) 2 theta for the
-        gathers."""
+    def list_cells(origin: wp.array2d(dtype=wp.int32), theta: wp.array(dtype=wp.float32),
+                   coefficients: wp.array2d(dtype=wp.float32), Lx: int, Ly: int, tiles_x: int,
+                   count: wp.array(dtype=wp.int32), cells: wp.array2d(dtype=wp.int32), cell_info: wp.array(dtype=vec4)):
+        """Cell j appends itself to every tile its patch touches, and stores (cos 2 theta, sin 2 theta, zeta, 0),
+        which the walks read in one load."""
         j = wp.tid()
         x0 = origin[j, 0]
         y0 = origin[j, 1]
         row0 = origin[j, 2]
-        director[j] = vec2(wp.cos(2.0 * theta[j]), wp.sin(2.0 * theta[j]))
+        cell_info[j] = vec4(wp.cos(2.0 * theta[j]), wp.sin(2.0 * theta[j]), coefficients[j, 0], 0.0)
         for part_y in range(2):
             ty0, ty1 = tile_span(y0, Ly, row0, tile_y, part_y)
             for ty in range(ty0, ty1):
@@ -128,16 +128,14 @@ def build(P: int, tile_x: int, tile_y: int, capacity: int):
             cells[t, b + 1] = v
 
     @wp.kernel(module="unique", module_options={"enable_backward": False})
-    def entry_records(origin: wp.array2d(dtype=wp.int32), coefficients: wp.array2d(dtype=wp.float32),
-                      count: wp.array(dtype=wp.int32), cells: wp.array2d(dtype=wp.int32), Lx: int, Ly: int,
-                      tiles_x: int, director: wp.array(dtype=vec2), records: wp.array(dtype=vec4i),
-                      cell_info: wp.array(dtype=vec4)):
+    def entry_records(origin: wp.array2d(dtype=wp.int32), count: wp.array(dtype=wp.int32),
+                      cells: wp.array2d(dtype=wp.int32), Lx: int, Ly: int, tiles_x: int,
+                      records: wp.array(dtype=vec4i)):
         """Per tile and list entry, once per list: (cell j, flat index of the node of j under the tile's first site,
         that node's column and row (either may be off the patch: negative or >= P)). A site (lx, ly) of the tile
         then finds its node with one add and two unsigned compares (``covers``). The patch's wrap is folded in
         here: a tile left of (below) the patch's origin by a whole tile sees it through the periodic edge, and no
-        tile sees both runs of one patch (``Gather`` asks Lx >= P + tile_x, Ly >= P + tile_y). Also each listed
-        cell's (cos 2 theta, sin 2 theta, zeta, 0), read by the walks in one load."""
+        tile sees both runs of one patch (``Gather`` asks Lx >= P + tile_x, Ly >= P + tile_y)."""
         t = wp.tid()
         X = (t % tiles_x) * tile_x
         Y = (t // tiles_x) * tile_y
@@ -150,8 +148,6 @@ def build(P: int, tile_x: int, tile_y: int, capacity: int):
             if dy <= -tile_y:
                 dy += Ly
             records[t * capacity + m] = vec4i(j, j * (P * P) + dy * P + dx, dx, dy)
-            d = director[j]
-            cell_info[j] = vec4(d[0], d[1], coefficients[j, 0], 0.0)
 
     @wp.func
     def site_of(tid: int, tiles_x: int):
@@ -196,7 +192,7 @@ def build(P: int, tile_x: int, tile_y: int, capacity: int):
         """The engine's force and alignment torque (``kernels/forces.py``: P grad phi_j + zeta Q . grad phi_j and
         phi_j Q_j ^ Q), site by site: the site's tissue sums from its tile's cells, then each listed cell's terms at
         the site into a shared-memory row per entry, summed over the tile's sites at the end and added into
-        force[j] = (Fx, Fy, lambda tau). No lattice array, and one block barrier for all entries."""
+        force[j] = (Fx, Fy, lambda tau). No lattice array, and one reduction over the tile for all entries."""
         t, lx, ly, X, Y = site_of(wp.tid(), tiles_x)
         local = ly * tile_x + lx
         on = X < Lx and Y < rows  # a site past the lattice's edge still takes part in the tile's reduction
@@ -290,7 +286,6 @@ class Gather:
         self.capacity = capacity
         self.cells = wp.zeros((self.tiles, capacity), dtype=wp.int32, device=device)
         self.records = wp.zeros(self.tiles * capacity, dtype=vec4i, device=device)
-        self.director = wp.zeros(N, dtype=vec2, device=device)
         self.cell_info = wp.zeros(N, dtype=vec4, device=device)
         self.force = wp.zeros(N, dtype=vec3, device=device)
         self.omega_area = wp.zeros(N, dtype=vec2, device=device)
@@ -300,12 +295,11 @@ class Gather:
         """The tiles' lists and their records for the state's origins and angles (once per step in a data flow of
         this kind: origins move only at a step's end; the angles' records once per evaluation)."""
         self.count.zero_()
-        wp.launch(self.k.list_cells, self.N, [origin, theta, self.Lx, self.Ly, self.tiles_x],
-                  [self.count, self.cells, self.director], device=self.device)
+        wp.launch(self.k.list_cells, self.N, [origin, theta, coefficients, self.Lx, self.Ly, self.tiles_x],
+                  [self.count, self.cells, self.cell_info], device=self.device)
         wp.launch(self.k.sort_lists, self.tiles, [], [self.count, self.cells], device=self.device)
-        wp.launch(self.k.entry_records, self.tiles, [origin, coefficients, self.count, self.cells, self.Lx, self.Ly,
-                                                     self.tiles_x, self.director], [self.records, self.cell_info],
-                  device=self.device)
+        wp.launch(self.k.entry_records, self.tiles, [origin, self.count, self.cells, self.Lx, self.Ly, self.tiles_x],
+                  [self.records], device=self.device)
 
     def overflow(self) -> int:
         """The most cells any tile had to drop (0: every list is whole)."""
