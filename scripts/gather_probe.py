@@ -522,9 +522,10 @@ def main(argv=None) -> int:
     for tile in ([tuple(int(v) for v in t.split("x")) for t in args.tiles] if sim.device.is_cuda else [None]):
         scattered, gathered, g = scatter_and_gather(sim, args.capacity, tile)
         if g.overflow():
-            print(f"error: a {tile} tile has {g.overflow()} cells more than its list holds ({args.capacity}): "
-                  "raise --capacity", file=sys.stderr)
-            return 1
+            print(f"error: a tile of {g.tile[0]} x {g.tile[1]} sites has {g.overflow()} cells more than its list holds "
+                  f"({args.capacity}): raise --capacity; the next tile shape follows", file=sys.stderr)
+            worst = math.inf
+            continue
         site_force, site_torque = site_forces(sim, g)
         predict, site_phi, site_omega, site_area = site_predictor(sim, g, area_in, force_in)
         errs = (err(gathered, scattered), err(site_force, force), err(site_torque, torque), err(site_phi, phi_star),
