@@ -438,7 +438,7 @@ def kernel_times(launch, device, repeats: int) -> dict[str, float]:
 
 def instructions(P: int, tiles) -> int:
     """Registers and each loop's instructions of the site-by-site kernels, compiled for sm_90 without a GPU. A list
-    walk's loop body serves one or two list entries (the compiler unrolls some): count its loads to tell."""
+    walk's loop body serves one, two or four list entries (the compiler unrolls them): count its loads to tell."""
     import shutil
     import tempfile
     from pathlib import Path
