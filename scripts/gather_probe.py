@@ -52,7 +52,8 @@ from warpcell.state import patch_buffer  # noqa: E402
 
 TILES = {"cuda": (32, 2), "cpu": (1, 1)}  # sites of a tile (x, y): on CUDA one warp reads a row of each listed patch,
 # coalesced; a Warp CPU launch runs its threads one by one, with no block to reduce over, so there a tile is a site
-CAPACITY = 40  # cells a tile may list (default): at the paper's density and P = 49 a 32 x 2 tile lists ~22, at most ~30
+CAPACITY = 48  # cells a tile may list (default): at the paper's density and P = 49 a 32 x 2 tile lists 22.4, at most 35
+# at 14 336 cells; the shared-memory partials are CAPACITY x sites (37 KB of vec3 for 32 x 2)
 
 vec2 = wp.vec2f
 vec3 = wp.vec3f
