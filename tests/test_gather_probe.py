@@ -3,12 +3,11 @@ and forces, torques and Heun's predictor (phi*, omega, the new areas) computed s
 patches across the lattice's periodic edge, a lattice that is no whole number of tiles wide, and replicas stacked
 along y; a list too short and tiles that would straddle two replicas are refused."""
 
-import pytest
-
 import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 import warpcell
 
