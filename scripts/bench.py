@@ -60,6 +60,11 @@ _PRESET = load_preset("paper")
 PAPER = {**_PRESET["model"], "dt": _PRESET["numerics"]["dt"], "patch": _PRESET["cells"]["patch"]}
 
 
+def paper_side(n_cells: int) -> int:
+    """The side L of the square lattice that holds n_cells at the paper scene's density (896 cells on 400²)."""
+    return int(round(400 * math.sqrt(n_cells / 896)))
+
+
 def copy_bandwidth(device, nbytes=1 << 30) -> float:
     """Device-to-device copy bandwidth in bytes/s (read + write), the roofline's ceiling."""
     n = nbytes // 4
@@ -125,7 +130,7 @@ def use_order(order: str) -> None:
 def bench(n_cells: int, device: str, steps: int, precision: str, integrator: str, block: int | None = None,
           deterministic: bool = False, profile: bool = False, max_seconds: float = 10.0, patch: int | None = None,
           sync_every: int = 10, min_blocks: int = 0, lanes: dict[str, int] | None = None, order: str = "auto"):
-    L = int(round(400 * math.sqrt(n_cells / 896)))
+    L = paper_side(n_cells)
     params = {**PAPER, "precision": precision, "integrator": integrator, "deterministic": deterministic}
     if patch is not None:
         params["patch"] = patch

@@ -13,11 +13,10 @@ A model, not a measurement: it assumes the blocks run in launch order, ``residen
 from __future__ import annotations
 
 import argparse
-import math
 
 import numpy as np
 
-from bench import PAPER, RANDOM_MAX, z_order  # the scenes bench.py runs, its patch, and its trial order
+from bench import PAPER, RANDOM_MAX, paper_side, z_order  # the scenes bench.py runs, its patch, and its trial order
 from warpcell import cell_order, initial
 
 SITE_BYTES = 3 * 16 + 3 * 4 + 3 * 8  # three sets of float4 sums, sum phi and float2 velocity (float32)
@@ -46,7 +45,7 @@ def main(argv=None):
     ap.add_argument("--patch", type=int, default=PAPER["patch"], help="default: the paper preset's")
     args = ap.parse_args(argv)
     for n in args.cells:
-        L = int(round(400 * math.sqrt(n / 896)))
+        L = paper_side(n)
         random = n <= RANDOM_MAX
         centres = initial.random_centres(n, L, L, seed=1) if random else initial.triangular_centres(n, L, L)
         origin = np.concatenate([(np.floor(centres).astype(np.int64) - args.patch // 2) % L,

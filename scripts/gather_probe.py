@@ -482,12 +482,12 @@ def main(argv=None) -> int:
                          "per loop, as scripts/kernel_registers.py --memory-order prints the engine's")
     args = ap.parse_args(argv)
     sys.path.insert(0, __file__.rsplit("/", 1)[0])
-    from bench import PAPER, copy_bandwidth  # noqa: E402
+    from bench import PAPER, copy_bandwidth, paper_side  # noqa: E402
 
     if args.instructions:
         return instructions(args.patch or PAPER["patch"], [tuple(int(v) for v in t.split("x")) for t in args.tiles])
 
-    L = int(round(400 * math.sqrt(args.cells / 896)))
+    L = paper_side(args.cells)
     params = {**PAPER, **({"patch": args.patch} if args.patch else {})}
     sim = warpcell.Simulation.seeded(args.cells, L, L, params, seed=1, random_angles=True, device=args.device)
     sim.relax(1.0)

@@ -159,7 +159,7 @@ def main(argv=None):
         sys.exit("l2_ceiling: --patch describes a saved run (--from-csv, --from-log); a live run profiles the "
                  f"paper preset's patch, {bench.PAPER['patch']}")
     P = args.patch or bench.PAPER["patch"]
-    L = int(round(400 * math.sqrt(args.cells / 896)))
+    L = bench.paper_side(args.cells)
     path = args.from_csv or args.csv or Path(f"ncu_{args.cells}.csv")
     live = args.from_csv is None and args.from_log is None
     if live and shutil.which("ncu") is None:

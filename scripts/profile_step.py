@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import argparse
 import ctypes
-import math
 
 import warp as wp
 
@@ -19,7 +18,7 @@ wp.config.log_level = 30
 
 import warpcell  # noqa: E402
 import warpcell.stepper  # noqa: E402
-from bench import ORDERS, PAPER, kernel_profile, use_order  # noqa: E402
+from bench import ORDERS, PAPER, kernel_profile, paper_side, use_order  # noqa: E402
 
 
 def main(argv=None):
@@ -28,7 +27,7 @@ def main(argv=None):
     ap.add_argument("--block", type=int, default=None)
     ap.add_argument("--order", choices=list(ORDERS), default="auto", help="as bench.py --order")
     args = ap.parse_args(argv)
-    L = int(round(400 * math.sqrt(args.cells / 896)))
+    L = paper_side(args.cells)
     use_order(args.order)
     if args.block:
         warpcell.stepper.CUDA_CELL_BLOCK = args.block  # the kernels are compiled for the block width
