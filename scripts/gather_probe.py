@@ -112,14 +112,14 @@ def build(P: int, tile_x: int, tile_y: int, capacity: int):
                     for tx in range(tx0, tx1):
                         t = ty * tiles_x + tx
                         slot = wp.atomic_add(count, t, 1)
-                        if slot < cells.shape[1]:
+                        if slot < capacity:
                             cells[t, slot] = j
 
     @wp.kernel(module="unique", module_options={"enable_backward": False})
     def sort_lists(count: wp.array(dtype=wp.int32), cells: wp.array2d(dtype=wp.int32)):
         """Each tile's list in increasing cell order (insertion sort, ~22 entries): the appends' order varies."""
         t = wp.tid()
-        n = wp.min(count[t], cells.shape[1])
+        n = wp.min(count[t], capacity)
         for a in range(1, n):
             v = cells[t, a]
             b = a - 1
@@ -413,6 +413,8 @@ def site_forces(sim, g: Gather):
 def kernel_times(launch, device, repeats: int) -> dict[str, float]:
     """Median GPU time per kernel name (µs) of ``launch()`` over ``repeats`` runs; on the CPU the wall time of the
     whole of it (Warp times no CPU kernel)."""
+    from l2_ceiling import short
+
     launch()  # warm: modules loaded
     wp.synchronize_device(device)
     if wp.get_device(device).is_cpu:
@@ -430,7 +432,7 @@ def kernel_times(launch, device, repeats: int) -> dict[str, float]:
             wp.synchronize_device(device)
         run: dict[str, float] = {}
         for r in timer.timing_results:
-            name = r.name.split("__locals__")[-1].replace("_cuda_kernel_forward", "")
+            name = short(r.name)
             run[name] = run.get(name, 0.0) + r.elapsed * 1e3
         for name, t in run.items():
             per_name.setdefault(name, []).append(t)
