@@ -4,10 +4,10 @@ Issue 7's third option for the roofline (after restating the target, (a), and th
 ``scripts/gather_probe.py``, (b)) would store, per site, only the cells whose phi there exceeds a threshold eps (a
 short list of (cell, phi) pairs, as multi-phase-field codes with "active parameter tracking" do), instead of
 every cell's P x P patch. Its bytes per site scale with the cells held above eps, the patches' with the cells whose
-patch covers the site (N P^2 / L^2, 13.4 at the paper's density and P = 49). This script seeds a scene at the
-paper's density, relaxes it, runs it, and counts both from the cells' fields, at each eps.
+patch covers the site (N P^2 / L^2, 13.45 at the paper's density and P = 49). This script seeds a scene at the
+paper's density, relaxes it, runs it, and counts the first from the cells' fields at each eps.
 
-    python scripts/site_occupancy.py --cells 23 --t-run 100      # a 64 x 64 lattice, the CPU, about a minute
+    python scripts/site_occupancy.py --cells 89 --t-run 1000     # a 126 x 126 lattice, the CPU, about 75 s
 
 A count, not a timing: it says how much a sparse layout could save at most, before the cost of finding a
 neighbour's slot by its cell's id and the truncation error of dropping phi < eps (MODEL.md has no such truncation).
@@ -31,6 +31,17 @@ def occupancy(phi: np.ndarray, eps: float) -> np.ndarray:
     return (phi > eps).sum(axis=0)
 
 
+def measure(cells: int, t_relax: float, t_run: float, seed: int, device):
+    """Seed ``cells`` at the paper's density, relax and run them; the simulation, the patches covering a site,
+    and the cells held per site at each of ``EPS``."""
+    L = paper_side(cells)
+    sim = Simulation.seeded(cells, L, L, PAPER, seed=seed, device=device)
+    sim.relax(t_relax)
+    sim.step(round(t_run / sim.numerics.dt))
+    phi = sim.cell_fields()
+    return sim, cells * sim.state.patch ** 2 / (L * L), {eps: occupancy(phi, eps) for eps in EPS}
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cells", type=int, default=23)
@@ -39,18 +50,12 @@ def main(argv=None):
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--device", default="cpu")
     args = ap.parse_args(argv)
-    L = paper_side(args.cells)
-    sim = Simulation.seeded(args.cells, L, L, PAPER, seed=args.seed, device=args.device)
-    sim.relax(args.t_relax)
-    sim.step(round(args.t_run / sim.numerics.dt))
-    phi = sim.cell_fields()
-    P = sim.state.patch
-    cover = args.cells * P * P / (L * L)
-    print(f"{args.cells} cells on {L} x {L}, P = {P}, t = {sim.time:g} after {args.t_relax:g} of relaxation: "
+    sim, cover, held = measure(args.cells, args.t_relax, args.t_run, args.seed, args.device)
+    print(f"{args.cells} cells on {sim.state.Lx} x {sim.state.Ly}, P = {sim.state.patch}, t = {sim.time:g} after "
+          f"{args.t_relax:g} of relaxation: "
           f"{cover:.2f} patches cover a site ({4 * cover:.1f} B of float32 phi)")
     print(f"{'eps':>8} {'mean':>6} {'max':>4} {'>=3':>6} {'B/site':>7} {'patches/held':>13}")
-    for eps in EPS:
-        n = occupancy(phi, eps)
+    for eps, n in held.items():
         print(f"{eps:8.0e} {n.mean():6.2f} {n.max():4d} {(n >= 3).mean():6.3f} {SLOT_BYTES * n.mean():7.1f} "
               f"{cover / n.mean():13.2f}")
 

@@ -19,10 +19,7 @@ def test_counts_cells_above_eps():
     assert site_occupancy.occupancy(phi, 1e-6).tolist() == [[2, 2], [2, 1]]
 
 
-def test_paper_density_scene(capsys):
-    site_occupancy.main(["--cells", "23", "--t-relax", "20", "--t-run", "0"])
-    lines = capsys.readouterr().out.splitlines()
-    cover = float(lines[0].split(": ")[1].split()[0])
-    rows = {float(r.split()[0]): r.split() for r in lines[2:]}
-    means = [float(rows[eps][1]) for eps in site_occupancy.EPS]
+def test_paper_density_scene():
+    _, cover, held = site_occupancy.measure(23, t_relax=20.0, t_run=0.0, seed=1, device="cpu")
+    means = [held[eps].mean() for eps in site_occupancy.EPS]
     assert means == sorted(means) and means[-1] < cover  # lower thresholds hold more, never every covering patch
