@@ -7,33 +7,35 @@ import functools
 
 import warp as wp
 
-from . import access, free_energy, stencil
+from . import access, accumulators, free_energy, stencil
 from .stencil import (cell_and_lane, lattice_corner, lattice_index, lone_last, next_node, ordered_cell_and_lane,
                       patch_node, patch_wraps, walk)
 from .terms import Terms, launch_bounds, module_options
 
 
 @functools.cache
-def build(scalar, terms: Terms, nine_point: bool, P: int, block: int, deterministic_records: int = 0,
-          min_blocks: int = 0, ordered: bool = False):
-    """``ordered``: block b serves cell order[b] (``warpcell.cell_order``), else cell b."""
+def build(scalar, terms: Terms, nine_point: bool, P: int, block: int, deterministic: bool = False, min_blocks: int = 0,
+          ordered: bool = False):
+    """``deterministic``: fixed-point lattice sums (``kernels/accumulators.py``). ``ordered``: block b serves cell
+    order[b] (``warpcell.cell_order``), else cell b."""
     nodes, dr, dc = walk(P, block)
     neighbourhood, _, gradient = stencil.build(scalar, nine_point)
     _, pressure = free_energy.build(scalar, terms)
-    memory = access.build(scalar, deterministic_records > 0)
-    load, load4, add2 = memory.load, memory.load4, memory.add2
+    load = access.build(scalar).load
+    acc = accumulators.build(scalar, deterministic)
+    load4, add2 = acc.load4, acc.add2
     vec2 = wp.types.vector(length=2, dtype=scalar)
     vec3 = wp.types.vector(length=3, dtype=scalar)
     vec4 = wp.types.vector(length=4, dtype=scalar)
 
     @wp.func
-    def scatter(velocity: wp.array(dtype=vec2), phi: wp.array(dtype=scalar), k: int, site: int, ux: scalar, uy: scalar):
+    def scatter(velocity: wp.array(dtype=acc.velocity), phi: wp.array(dtype=scalar), k: int, site: int, ux: scalar, uy: scalar):
         """phi u into the tissue velocity at node k's site."""
         p = load(phi, k)
         add2(velocity, site, vec2(p * ux, p * uy))
 
     @wp.func
-    def scatter_pair(velocity: wp.array(dtype=vec2), phi: wp.array(dtype=scalar), k: int, site_a: int, site_b: int,
+    def scatter_pair(velocity: wp.array(dtype=acc.velocity), phi: wp.array(dtype=scalar), k: int, site_a: int, site_b: int,
                      ux: scalar, uy: scalar):
         """``scatter`` at nodes k and k + block, both loads before either reduction (which may alias them, so the
         compiler keeps them in order): twice the loads in flight."""
@@ -63,7 +65,7 @@ def build(scalar, terms: Terms, nine_point: bool, P: int, block: int, determinis
             tq += load(phi, k) * (c2 * q[3] - s2 * q[2])
         return vec3(fx, fy, tq)
 
-    @wp.kernel(module="unique", module_options=module_options(deterministic_records),
+    @wp.kernel(module="unique", module_options=module_options(),
                launch_bounds=launch_bounds(block, min_blocks))
     def force_and_torque(
         order: wp.array(dtype=wp.int32),  # the cell of each block, if ``ordered`` (warpcell.cell_order)
@@ -72,14 +74,14 @@ def build(scalar, terms: Terms, nine_point: bool, P: int, block: int, determinis
         origin: wp.array2d(dtype=wp.int32),
         Lx: int,
         Ly: int,
-        sums: wp.array(dtype=vec4),  # (sum phi^2, sum phi^4, Qxx, Qxy) per site
+        sums: wp.array(dtype=acc.sums),  # (sum phi^2, sum phi^4, Qxx, Qxy) per site
         coefficients: wp.array2d(dtype=scalar),  # per cell, see warpcell.stepper.cell_coefficients
         rep_coef: scalar,  # 2 kappa / lambda
         inv_lambda: scalar,
         inv_xi: scalar,
         force: wp.array2d(dtype=scalar),
         torque: wp.array(dtype=scalar),
-        velocity: wp.array(dtype=vec2),
+        velocity: wp.array(dtype=acc.velocity),
     ):
         """F_i = sum P grad phi_i + zeta Q . grad phi_i (P from the tissue sums, ``kernels/free_energy.py``);  tau_i = (1/lambda) sum phi_i Q_i ^ Q (one block per cell);
         then, if the vorticity torque needs it, the tissue velocity v(x) = sum_i phi_i F_i / xi."""

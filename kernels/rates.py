@@ -23,7 +23,7 @@ from enum import Enum
 
 import warp as wp
 
-from . import access, free_energy, patches, stencil, tissue
+from . import access, accumulators, free_energy, patches, stencil, tissue
 from .stencil import (cell_and_lane, lattice_corner, lattice_index, next_node, ordered_cell_and_lane, patch_node,
                       patch_wraps, walk)
 from .terms import Terms, launch_bounds, module_options
@@ -78,12 +78,12 @@ class Update(Enum):
 
 
 @functools.cache
-def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P: int, block: int, records: int = 0,
-          min_blocks: int = 0, ordered: bool = False):
+def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P: int, block: int,
+          deterministic: bool = False, min_blocks: int = 0, ordered: bool = False):
     """The fused rate-and-update kernel of one term set and update. ``clear``: the kernel keeps the lattice
     sums' buffers (zeroes the third set; an update that writes a state also scatters that state's sums,
     ``Update.fills``); without it, it touches no lattice sums (output evaluations: OMEGA).
-    ``records > 0``: deterministic mode (``terms.module_options``), for the scattered sums. ``ordered``: block b
+    ``deterministic``: fixed-point lattice sums (``kernels/accumulators.py``). ``ordered``: block b
     serves cell order[b] (``warpcell.cell_order``), else cell b."""
     fills = update.fills
     assert clear or not fills, "a state-writing update keeps the lattice buffers"
@@ -91,10 +91,12 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
     neighbourhood, laplacian, gradient = stencil.build(scalar, nine_point)
     dF_dphi, _ = free_energy.build(scalar, terms)
     centre_terms, recentre_cell, shifted = patches.build_centre(scalar)
-    clear_sums = tissue.build_clear(scalar, terms)
-    add_node = tissue.build_add_node(scalar, terms, records > 0)
+    clear_sums = tissue.build_clear(scalar, terms, deterministic)
+    add_node = tissue.build_add_node(scalar, terms, deterministic)
     memory = access.build(scalar)
-    load, store, load2, load4 = memory.load, memory.store, memory.load2, memory.load4
+    load, store = memory.load, memory.store
+    acc = accumulators.build(scalar, deterministic)
+    load2, load4 = acc.load2, acc.load4
     moves = terms.force
     spins = terms.vorticity_torque
     vec4 = wp.types.vector(length=4, dtype=scalar)
@@ -152,8 +154,8 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
         return pair, wp.where(pair, rb, r), wp.where(pair, cb, c)
 
     @wp.func
-    def node_inputs(k: int, r: int, c: int, site: int, phi: wp.array(dtype=scalar), sums: wp.array(dtype=vec4),
-                    velocity: wp.array(dtype=vec2), y0_phi: wp.array(dtype=scalar), prev_phi: wp.array(dtype=scalar),
+    def node_inputs(k: int, r: int, c: int, site: int, phi: wp.array(dtype=scalar), sums: wp.array(dtype=acc.sums),
+                    velocity: wp.array(dtype=acc.velocity), y0_phi: wp.array(dtype=scalar), prev_phi: wp.array(dtype=scalar),
                     k1_phi: wp.array(dtype=scalar)):
         """What node k = (r, c) at lattice ``site`` reads: its stencil neighbourhood, the tissue's sum phi^2 and
         velocity there, and y0, RKL2's Y_{j-2} and k1 at the node (zero where the update reads none)."""
@@ -174,8 +176,8 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
 
     @wp.func
     def advance_pair(ka: int, pair: bool, r: int, c: int, rb: int, cb: int, site_a: int, site_b: int, x0: int, y0: int,
-                     w: scalar, com: vec4, phi: wp.array(dtype=scalar), sums: wp.array(dtype=vec4),
-                     velocity: wp.array(dtype=vec2), y0_phi: wp.array(dtype=scalar), prev_phi: wp.array(dtype=scalar),
+                     w: scalar, com: vec4, phi: wp.array(dtype=scalar), sums: wp.array(dtype=acc.sums),
+                     velocity: wp.array(dtype=acc.velocity), y0_phi: wp.array(dtype=scalar), prev_phi: wp.array(dtype=scalar),
                      k1_phi: wp.array(dtype=scalar), ch_bulk: scalar, ch_grad: scalar, area_term: scalar,
                      rep_coef: scalar, ux: scalar, uy: scalar, h: scalar, recurrence: vec4, trig_x: wp.array(dtype=vec2),
                      trig_y: wp.array(dtype=vec2), rate_phi: wp.array(dtype=scalar), out_phi: wp.array(dtype=scalar),
@@ -217,7 +219,7 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
             return p
         return load(out_phi, k)  # this lane's own node, written above
 
-    @wp.kernel(module="unique", module_options=module_options(records), launch_bounds=launch_bounds(block, min_blocks))
+    @wp.kernel(module="unique", module_options=module_options(), launch_bounds=launch_bounds(block, min_blocks))
     def rate_update(
         order: wp.array(dtype=wp.int32),  # the cell of each block, if ``ordered`` (warpcell.cell_order)
         phi: wp.array(dtype=scalar),
@@ -228,8 +230,8 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
         area: wp.array(dtype=scalar),  # A_i of this state; where the kernel fills, then of the new state
         force: wp.array2d(dtype=scalar),
         torque: wp.array(dtype=scalar),
-        sums: wp.array(dtype=vec4),  # this evaluation's tissue sums (sum phi^2 for the repulsion)
-        velocity: wp.array(dtype=vec2),  # and its tissue velocity (for omega)
+        sums: wp.array(dtype=acc.sums),  # this evaluation's tissue sums (sum phi^2 for the repulsion)
+        velocity: wp.array(dtype=acc.velocity),  # and its tissue velocity (for omega)
         coefficients: wp.array2d(dtype=scalar),  # per cell (zeta, K, J, 8 gamma / lambda, 2 gamma lambda)
         area_coef: scalar,  # 4 mu / A0
         inv_A0: scalar,
@@ -253,11 +255,11 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
         out_theta: wp.array(dtype=scalar),
         moved_phi: wp.array(dtype=scalar),  # at the end of a step: out_phi moved onto the new patch
         centre: wp.array2d(dtype=scalar),
-        new_sums: wp.array(dtype=vec4),  # the next set of lattice sums (zero): the new state's sums go here
-        new_sum_phi: wp.array(dtype=scalar),
-        old_sums: wp.array(dtype=vec4),  # the third set, last read by the previous evaluation: zeroed here
-        old_sum_phi: wp.array(dtype=scalar),
-        old_velocity: wp.array(dtype=vec2),
+        new_sums: wp.array(dtype=acc.sums),  # the next set of lattice sums (zero): the new state's sums go here
+        new_sum_phi: wp.array(dtype=acc.sum_phi),
+        old_sums: wp.array(dtype=acc.sums),  # the third set, last read by the previous evaluation: zeroed here
+        old_sum_phi: wp.array(dtype=acc.sum_phi),
+        old_velocity: wp.array(dtype=acc.velocity),
     ):
         if wp.static(ordered):
             i, lane = ordered_cell_and_lane(order, wp.tid(), block)

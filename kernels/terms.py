@@ -38,16 +38,13 @@ class Terms:
         return (self.vorticity and self.force) or self.diagnostics
 
 
-def module_options(records: int = 0) -> dict:
+def module_options() -> dict:
     """Warp module options of a kernel build: no adjoint code (nothing here is differentiated; it would
-    double the compile time). ``records > 0``: deterministic mode, where Warp rewrites the float atomics
-    on the lattice into a sort-and-reduce, so CUDA sums come out in the same order every run; ``records``
-    bounds the atomics one thread makes per target (its loop has a runtime bound)."""
+    double the compile time), and no rewriting of atomics (deterministic mode is the lattice sums' own,
+    ``kernels/accumulators.py``)."""
     import warp as wp
 
-    if records <= 0:
-        return {"enable_backward": False, "deterministic": wp.DeterministicMode.NOT_GUARANTEED}
-    return {"enable_backward": False, "deterministic": wp.DeterministicMode.RUN_TO_RUN, "deterministic_max_records": records}
+    return {"enable_backward": False, "deterministic": wp.DeterministicMode.NOT_GUARANTEED}
 
 
 def launch_bounds(block: int, min_blocks: int):

@@ -7,7 +7,8 @@ instead of P^2 contended atomics. On the serial CPU device ``block = 1``: one th
 The patch kernels are built for one P and block (compile-time constants, ``stencil.walk``).
 Patch buffers and lattice fields are flat (``kernels/stencil.py``). The lattice accumulators are
 ``sums`` = (sum phi^2, sum phi^4, Qxx, Qxy) per site, one 4-vector, and ``velocity`` = (vx, vy), so a
-node adds each with one vector reduction (``kernels/access.py``); sum phi is for output only.
+node adds each with one vector reduction; sum phi is for output only. Their representation (float, or fixed
+point in deterministic mode) is ``kernels/accumulators.py``.
 
 Inside a time step the tissue sums of a new state are scattered by the rate kernel that writes it
 (``kernels/rates.py``, with the same ``build_add_node``); ``tissue_sums`` here fills them where no rate
@@ -19,26 +20,24 @@ import functools
 
 import warp as wp
 
-from . import access, free_energy
+from . import access, accumulators, free_energy
 from .stencil import cell_and_lane, lattice_index, next_node, patch_node, walk
 from .terms import Terms, launch_bounds, module_options
 
 
 @functools.cache
-def build_clear(scalar, terms: Terms):
+def build_clear(scalar, terms: Terms, deterministic: bool):
     """clear_sums(k, ...): zero, at flat lattice site k, every accumulator this term set uses."""
-    memory = access.build(scalar)
-    store, store2, store4 = memory.store, memory.store2, memory.store4
-    vec4 = wp.types.vector(length=4, dtype=scalar)
-    vec2 = wp.types.vector(length=2, dtype=scalar)
+    acc = accumulators.build(scalar, deterministic)
 
     @wp.func
-    def clear_sums(k: int, sums: wp.array(dtype=vec4), sum_phi: wp.array(dtype=scalar), velocity: wp.array(dtype=vec2)):
-        store4(sums, k, vec4())
+    def clear_sums(k: int, sums: wp.array(dtype=acc.sums), sum_phi: wp.array(dtype=acc.sum_phi),
+                   velocity: wp.array(dtype=acc.velocity)):
+        acc.clear4(sums, k)
         if wp.static(terms.diagnostics):
-            store(sum_phi, k, scalar(0.0))
+            acc.clear(sum_phi, k)
         if wp.static(terms.vorticity_torque):
-            store2(velocity, k, vec2())
+            acc.clear2(velocity, k)
 
     return clear_sums
 
@@ -47,30 +46,30 @@ def build_clear(scalar, terms: Terms):
 def build_add_node(scalar, terms: Terms, deterministic: bool):
     """add_node(sums, sum_phi, site, p, c2, s2): add a node with phi_i = p and (cos, sin) 2 theta_i = (c2, s2)
     into the tissue sums at a site. One function for every kernel that scatters them: the same arithmetic."""
-    add4 = access.build(scalar, deterministic).add4
+    acc = accumulators.build(scalar, deterministic)
     vec4 = wp.types.vector(length=4, dtype=scalar)
 
     @wp.func
-    def add_node(sums: wp.array(dtype=vec4), sum_phi: wp.array(dtype=scalar), site: int, p: scalar, c2: scalar,
-                 s2: scalar):
+    def add_node(sums: wp.array(dtype=acc.sums), sum_phi: wp.array(dtype=acc.sum_phi), site: int, p: scalar,
+                 c2: scalar, s2: scalar):
         p2 = p * p
-        add4(sums, site, vec4(p2, p2 * p2, p * c2, p * s2))
+        acc.add4(sums, site, vec4(p2, p2 * p2, p * c2, p * s2))
         if wp.static(terms.diagnostics):
-            wp.atomic_add(sum_phi, site, p)
+            acc.add(sum_phi, site, p)
 
     return add_node
 
 
 @functools.cache
-def build(scalar, terms: Terms, P: int, block: int, deterministic_records: int = 0, min_blocks: int = 0):
-    options = module_options(deterministic_records)
+def build(scalar, terms: Terms, P: int, block: int, deterministic: bool = False, min_blocks: int = 0):
+    """``deterministic``: fixed-point lattice sums (``kernels/accumulators.py``)."""
+    options = module_options()
     nodes, dr, dc = walk(P, block)
-    clear_sums = build_clear(scalar, terms)
+    clear_sums = build_clear(scalar, terms, deterministic)
     _, pressure_at = free_energy.build(scalar, terms)
-    add_node = build_add_node(scalar, terms, deterministic_records > 0)
+    add_node = build_add_node(scalar, terms, deterministic)
     load = access.build(scalar).load
-    vec4 = wp.types.vector(length=4, dtype=scalar)
-    vec2 = wp.types.vector(length=2, dtype=scalar)
+    acc = accumulators.build(scalar, deterministic)
 
     @wp.kernel(module="unique", module_options=options, launch_bounds=launch_bounds(block, min_blocks))
     def tissue_sums(
@@ -79,8 +78,8 @@ def build(scalar, terms: Terms, P: int, block: int, deterministic_records: int =
         origin: wp.array2d(dtype=wp.int32),
         Lx: int,
         Ly: int,
-        sums: wp.array(dtype=vec4),
-        sum_phi: wp.array(dtype=scalar),
+        sums: wp.array(dtype=acc.sums),
+        sum_phi: wp.array(dtype=acc.sum_phi),
         area: wp.array(dtype=scalar),
     ):
         """A_i = sum phi_i^2 and the tissue sums sum(phi^2), sum(phi^4) (for the pressure), Q (and sum(phi)
@@ -104,13 +103,14 @@ def build(scalar, terms: Terms, P: int, block: int, deterministic_records: int =
             area[i] = total[0]
 
     @wp.kernel(module="unique", module_options=options)
-    def clear_tissue(sums: wp.array(dtype=vec4), sum_phi: wp.array(dtype=scalar), velocity: wp.array(dtype=vec2)):
+    def clear_tissue(sums: wp.array(dtype=acc.sums), sum_phi: wp.array(dtype=acc.sum_phi),
+                     velocity: wp.array(dtype=acc.velocity)):
         """Zero every lattice accumulator this term set uses, in one launch instead of one memset each."""
         clear_sums(wp.tid(), sums, sum_phi, velocity)
 
     @wp.kernel(module="unique", module_options=options)
     def tissue_stress(
-        sums: wp.array(dtype=vec4),
+        sums: wp.array(dtype=acc.sums),
         rep_coef: scalar,  # 2 kappa / lambda
         replica_zeta: wp.array(dtype=scalar),  # zeta of each replica (rows b Ly .. (b+1) Ly - 1)
         Lx: int,
@@ -122,7 +122,7 @@ def build(scalar, terms: Terms, P: int, block: int, deterministic_records: int =
     ):
         """The pressure P and sigma = -P I - zeta Q, per lattice site (for output)."""
         k = wp.tid()
-        s = sums[k]
+        s = acc.load4(sums, k)
         p = pressure_at(s[0], s[1], rep_coef)
         zeta = replica_zeta[k // (Lx * Ly)]
         pressure[k] = p

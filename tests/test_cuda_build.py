@@ -40,9 +40,9 @@ def test_every_kernel_compiles_for_sm90(scalar, deterministic, tmp_path):
 
 
 def test_float32_lattice_sums_use_one_vector_reduction_per_node(tmp_path):
-    """kernels/access.py: on sm_90, float32 tissue sums and velocities are single red.v4 / red.v2
+    """kernels/accumulators.py: on sm_90, float32 tissue sums and velocities are single red.v4 / red.v2
     instructions, in the standalone tissue sums and in the rate kernels that sum the state they write;
-    float64 and deterministic mode keep per-component atomics."""
+    float64 adds per component, and deterministic mode in 64-bit integers."""
     fast = _Kernels(wp.float32, Terms(), False, False, P, BLOCK)
     fills = [u for u in rates.Update if u.fills]
     assert "red.global.add.v4.f32" in _ptx(fast.tissue_sums, tmp_path / "a")
@@ -160,3 +160,18 @@ def test_kernels_with_lanes_of_their_own_are_compiled_for_them(tmp_path):
         assert f".maxntid {width}," in _ptx(kernel, tmp_path / kernel.key), kernel.key
     with pytest.raises(ValueError, match="unknown kernels \\['force'\\]"):
         _Kernels(wp.float32, Terms(), False, False, P, BLOCK, lanes={"force": 224})
+
+
+@pytest.mark.parametrize("scalar", [wp.float32, wp.float64])
+def test_deterministic_kernels_reduce_in_integers_only(scalar, tmp_path):
+    """kernels/accumulators.py: in deterministic mode no stepping or output kernel makes a float reduction in
+    global memory (the GPU would apply it in any order); the lattice sums are 64-bit integer reductions."""
+    kernels = [*_Kernels(scalar, Terms(), False, True, P, BLOCK).all(),
+               *_Kernels(scalar, Terms(diagnostics=True), False, True, P, BLOCK, clear=False).all()]
+    integer = 0
+    for kernel in kernels:
+        ptx = _ptx(kernel, tmp_path / kernel.key)
+        reductions = [line for line in ptx.splitlines() if ".global.add" in line and ("red." in line or "atom." in line)]
+        assert not [line for line in reductions if ".f32" in line or ".f64" in line], kernel.key
+        integer += sum(".u64" in line or ".s64" in line for line in reductions)
+    assert integer > 0

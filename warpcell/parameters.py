@@ -92,7 +92,7 @@ class Numerics:
     phi_min: float = -0.5
     phi_max: float = 1.5
     edge_max: float = 0.01  # largest |phi| allowed on the patch edge
-    deterministic: bool = False  # CUDA: lattice sums in a fixed order (bit-exact reruns and restarts), at a cost
+    deterministic: bool = False  # fixed-point lattice sums: bit-exact reruns and restarts on CUDA too, at a cost
 
     def __post_init__(self):
         _check("dt", self.dt, _real("dt", self.dt) > 0, "> 0")

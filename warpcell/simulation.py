@@ -15,6 +15,7 @@ import numpy as np
 from warpcell import initial
 from warpcell.device import resolve_device, resolve_dtype
 from warpcell.errors import ParameterError
+from warpcell.kernels import accumulators
 from warpcell.monitor import diagnose_health
 from warpcell.parameters import ModelParameters, Numerics, from_mapping
 from warpcell.state import State
@@ -312,8 +313,9 @@ class Simulation:
 
         def assemble(h):
             c = h["centre_sums"].astype(np.float64)
-            sums, velocity, force = h["sums"], h["velocity"], h["force"]
-            fields = dict(phi_sum=h["sum_phi"], Qxx=sums[..., 2], Qxy=sums[..., 3], vx=velocity[..., 0],
+            sums, velocity, sum_phi = (accumulators.decode(h[name], self.scalar) for name in ("sums", "velocity", "sum_phi"))
+            force = h["force"]
+            fields = dict(phi_sum=sum_phi, Qxx=sums[..., 2], Qxy=sums[..., 3], vx=velocity[..., 0],
                           vy=velocity[..., 1], pressure=h["pressure"], sigma_xx=h["sxx"], sigma_xy=h["sxy"],
                           sigma_yy=h["syy"])
             cells = dict(x=(np.arctan2(c[:, 1], c[:, 0]) * Lx / (2 * np.pi)) % Lx,

@@ -20,7 +20,7 @@ import numpy as np
 import warp as wp
 
 from warpcell import cell_order
-from warpcell.kernels import checks, forces, patches, rates, tissue
+from warpcell.kernels import accumulators, checks, forces, patches, rates, tissue
 from warpcell.parameters import ModelParameters, Numerics
 from warpcell.state import State, guarded, patch_buffer
 from warpcell.transfer import CAPTURE_LOCK, Deferred, HostCopies
@@ -37,7 +37,7 @@ CUDA_MIN_BLOCKS = 0  # blocks per SM the stepping kernels must fit (kernels/term
 GRAPH_STEPS = 10  # steps recorded in one CUDA graph: one graph launch per 10 steps, not per step
 # blocks of the forces and rate kernels serve cells in space order (warpcell/cell_order.py), recomputed
 # from the patches' origins every REORDER_STEPS steps as cells move: None: where ``ordered_launch`` says; True or
-# False force it (never in deterministic mode)
+# False force it
 ORDERED_LAUNCH: bool | None = None
 REORDER_STEPS = 1000
 
@@ -94,19 +94,15 @@ class _Kernels:
         if set(lanes) - set(names):
             raise ValueError(f"lanes for unknown kernels {sorted(set(lanes) - set(names))}: name some of {names}")
         widths = {name: lanes.get(name, block) for name in names}
-
-        def fit(name):
-            """(lanes, records) of a kernel: in deterministic mode each lane makes ceil(P^2 / lanes) atomic adds
-            per lattice field."""
-            return widths[name], (-(-P * P // widths[name]) + 1 if deterministic else 0)
-
-        self.clear_tissue, self.tissue_sums, self.tissue_stress = tissue.build(scalar, terms, P, *fit("sums"), min_blocks)
-        self.force_and_torque = forces.build(scalar, terms, nine_point, P, *fit("forces"), min_blocks, ordered)
+        self.clear_tissue, self.tissue_sums, self.tissue_stress = tissue.build(scalar, terms, P, widths["sums"],
+                                                                               deterministic, min_blocks)
+        self.force_and_torque = forces.build(scalar, terms, nine_point, P, widths["forces"], deterministic, min_blocks,
+                                             ordered)
         # ``updates``: the rate kernels built (default every one); a build that leaves the lattice sums alone
         # (output) only evaluates omega: no rates, no state update
         updates = updates or (rates.Update if clear else [rates.Update.OMEGA])
-        self.rate_update = {u: rates.build(scalar, terms, nine_point, u, clear, P, *fit(u.value), min_blocks, ordered)
-                            for u in updates}
+        self.rate_update = {u: rates.build(scalar, terms, nine_point, u, clear, P, widths[u.value], deterministic,
+                                           min_blocks, ordered) for u in updates}
         self.lanes = {self.tissue_sums: widths["sums"], self.force_and_torque: widths["forces"],  # the per-cell ones
                       **{k: widths[u.value] for u, k in self.rate_update.items()}}
 
@@ -130,14 +126,15 @@ def compile_kernels(device, kernels) -> None:
 class TissueSums:
     """One set of lattice accumulators (Ly x Lx each, replicas stacked along y): ``sums`` = (sum phi^2,
     sum phi^4, Qxx, Qxy) and ``velocity`` = (vx, vy) as vectors per site (``kernels/tissue.py``), and
-    sum phi (output only)."""
+    sum phi (output only); float, or fixed point in deterministic mode (``kernels/accumulators.py``: read
+    host copies through ``accumulators.decode``)."""
 
     FIELDS = ("sums", "sum_phi", "velocity")
 
-    def __init__(self, lattice, scalar):
-        self.sums = lattice(wp.types.vector(length=4, dtype=scalar))
-        self.sum_phi = lattice(scalar)
-        self.velocity = lattice(wp.types.vector(length=2, dtype=scalar))
+    def __init__(self, lattice, acc: accumulators.Accumulators):
+        self.sums = lattice(acc.sums)
+        self.sum_phi = lattice(acc.sum_phi)
+        self.velocity = lattice(acc.velocity)
         self._flat = {name: getattr(self, name).flatten() for name in self.FIELDS}  # what kernels index
 
     def flat(self, *names) -> list:
@@ -150,7 +147,7 @@ class TissueSums:
 class Workspace:
     """Scratch arrays of one stepper: tissue fields, per-cell integrals and the integrator's stages."""
 
-    def __init__(self, N: int, P: int, Lx: int, Ly: int, scalar, device):
+    def __init__(self, N: int, P: int, Lx: int, Ly: int, scalar, device, deterministic: bool = False):
         def lattice(dtype=scalar):
             return wp.zeros((Ly, Lx), dtype=dtype, device=device)
 
@@ -168,7 +165,8 @@ class Workspace:
         # the fields that stepper's kernels zero). Only ``Stepper.step`` sets ``ready`` (by
         # ``Stepper.prime``: clear all sets, a standalone tissue_sums); anything else that writes the
         # state, the sums or the coefficients sets it to None (``Stepper.invalidate``).
-        self.sums = (TissueSums(lattice, scalar), TissueSums(lattice, scalar), TissueSums(lattice, scalar))
+        acc = accumulators.build(scalar, deterministic)
+        self.sums = (TissueSums(lattice, acc), TissueSums(lattice, acc), TissueSums(lattice, acc))
         self.parity = 0
         self.ready = None
         self.pressure, self.sxx, self.sxy, self.syy = lattice(), lattice(), lattice(), lattice()  # output only
@@ -205,8 +203,7 @@ class Stepper:
         min_blocks = 0 if device.is_cpu else CUDA_MIN_BLOCKS
         lanes = {} if device.is_cpu else CUDA_LANES
         det = numerics.deterministic
-        ordered = device.is_cuda and ordered_launch(N, device.sm_count) if ORDERED_LAUNCH is None else ORDERED_LAUNCH
-        self.ordered = ordered and not det
+        self.ordered = device.is_cuda and ordered_launch(N, device.sm_count) if ORDERED_LAUNCH is None else ORDERED_LAUNCH
         self.kernels = _Kernels(scalar, model.terms(), nine, det, P, self.block, min_blocks=min_blocks,
                                 updates=dict.fromkeys(step_updates(numerics.integrator, numerics.stages)), lanes=lanes,
                                 ordered=self.ordered)
@@ -217,7 +214,8 @@ class Stepper:
         self.centre_sums = patches.build(scalar)
         self.trig = [patches.trig_table(Lx, scalar, device), patches.trig_table(Ly, scalar, device)]
         self.cell_health = checks.build(scalar)
-        self.ws = workspace or Workspace(N, P, Lx, self.rows, scalar, device)  # shareable: steppers of one state never overlap
+        # shareable: steppers of one state never overlap (and have the same numerics)
+        self.ws = workspace or Workspace(N, P, Lx, self.rows, scalar, device, det)
         # per-cell coefficients and zeta per replica: arrays, so that replicas of a batch may differ in them
         self.coefficients = wp.array(np.tile(cell_coefficients(model), (N, 1)), dtype=scalar, device=device)
         self.replica_zeta = wp.array(np.full(replicas, model.zeta), dtype=scalar, device=device)
