@@ -10,7 +10,7 @@ a model). Measured on an H100 at 14 336 random cells, along a Z-order curve: L2 
 each): +2.5 % at 14 336 cells and +1.3 % at 114 688 with 256 lanes, +3.8 % at 14 336 with 128 (one round).
 The order changes only which block computes which cell, never what is computed; sums over cells that meet
 at a site are reduced in another order, so results change by rounding, as they do between any two runs
-of the GPU's (non-deterministic) atomic reductions.
+of the GPU's (non-deterministic) float atomic reductions; deterministic mode's fixed-point sums do not change.
 """
 
 from __future__ import annotations
