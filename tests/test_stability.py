@@ -8,9 +8,12 @@ from warpcell.errors import ParameterError, StabilityError
 from test_physics import PASSIVE, disc
 
 
-def test_dt_far_too_large_raises_stability_error(device):
+@pytest.mark.parametrize("deterministic", [False, True], ids=["default", "deterministic"])
+def test_dt_far_too_large_raises_stability_error(device, deterministic):
+    """Also with fixed-point lattice sums, where a blown-up phi no longer reaches the sums as inf or NaN."""
     # 1/(8 gamma lambda) = 0.625 here; dt = 5 is 8x that.
-    sim = warpcell.Simulation.from_fields(disc(64, (32, 32), 8)[None], [0.0], {**PASSIVE, "dt": 5.0}, device=device)
+    sim = warpcell.Simulation.from_fields(disc(64, (32, 32), 8)[None], [0.0],
+                                          {**PASSIVE, "dt": 5.0, "deterministic": deterministic}, device=device)
     with pytest.raises(StabilityError) as err:
         sim.step(200)
     msg = str(err.value)
