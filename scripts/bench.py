@@ -214,7 +214,7 @@ def main(argv=None):
     ap.add_argument("--replicas", type=int, default=0,
                     help="also compare this many batched paper-scene replicas with one run alone")
     ap.add_argument("--deterministic", choices=["off", "on", "both"], default="off",
-                    help="numerics.deterministic: fixed-order lattice sums on CUDA")
+                    help="numerics.deterministic: fixed-point lattice sums (bit-identical reruns on CUDA)")
     ap.add_argument("--profile", action="store_true", help="also print GPU time per kernel")
     ap.add_argument("--patch", type=int, default=None, help="patch side (default: the paper preset's; 0: automatic)")
     ap.add_argument("--sync-every", type=int, default=10,
