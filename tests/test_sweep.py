@@ -164,9 +164,10 @@ def _device_bytes(*objects) -> int:
     return total
 
 
-@pytest.mark.parametrize("integrator", ["heun", "rkl2"])
-def test_memory_estimate_counts_what_a_run_allocates(integrator):
-    s = validate_scene({"lattice": {"Lx": 100, "Ly": 100}, "cells": {"N": 56}, "numerics": {"integrator": integrator}})
+@pytest.mark.parametrize("integrator, deterministic", [("heun", False), ("rkl2", False), ("heun", True)])
+def test_memory_estimate_counts_what_a_run_allocates(integrator, deterministic):
+    s = validate_scene({"lattice": {"Lx": 100, "Ly": 100}, "cells": {"N": 56},
+                        "numerics": {"integrator": integrator, "deterministic": deterministic}})
     sim = Simulation.seeded(56, 100, 100, driver.params_from_scene(s), device="cpu")
     sim.step(1)  # the workspace holds all it will: the state, the stepper's buffers and its lattice sums
     allocated = _device_bytes(sim.state, sim.stepper.ws)

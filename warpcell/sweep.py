@@ -152,13 +152,14 @@ def _patch_side(scene: dict) -> int:
 
 def estimate_run_bytes(scene: dict) -> int:
     """Device memory of one run (docs/BENCHMARKS.md): per cell three P^2 buffers (five for RKL2: k1 and a third stage) plus
-    ~64 B of scalars, per lattice node three sets of seven accumulators and four output fields.
-    float32, P = 41 at the paper's density, Heun: ~38 KB per cell."""
+    ~64 B of scalars, per lattice node three sets of seven accumulators (8 B each in deterministic mode's fixed
+    point) and four output fields. float32, P = 41 at the paper's density, Heun: ~38 KB per cell."""
     item = 4 if scene["numerics"]["precision"] == "float32" else 8
+    accumulator = 8 if scene["numerics"]["deterministic"] else item
     p = _patch_side(scene)
     buffers = 5 if scene["numerics"]["integrator"] == "rkl2" else 3
     n, nodes = scene["cells"]["N"], scene["lattice"]["Lx"] * scene["lattice"]["Ly"]
-    return n * (buffers * p * p * item + 64) + nodes * (3 * 7 + 4) * item
+    return n * (buffers * p * p * item + 64) + nodes * (3 * 7 * accumulator + 4 * item)
 
 
 def batch_signature(scene: dict) -> str:
