@@ -29,14 +29,15 @@ def build(scalar, terms: Terms, nine_point: bool, P: int, block: int, determinis
     vec4 = wp.types.vector(length=4, dtype=scalar)
 
     @wp.func
-    def scatter(velocity: wp.array(dtype=acc.velocity), phi: wp.array(dtype=scalar), k: int, site: int, ux: scalar, uy: scalar):
+    def scatter(velocity: wp.array(dtype=acc.velocity), phi: wp.array(dtype=scalar), k: int, site: int, ux: scalar,
+                uy: scalar):
         """phi u into the tissue velocity at node k's site."""
         p = load(phi, k)
         add2(velocity, site, vec2(p * ux, p * uy))
 
     @wp.func
-    def scatter_pair(velocity: wp.array(dtype=acc.velocity), phi: wp.array(dtype=scalar), k: int, site_a: int, site_b: int,
-                     ux: scalar, uy: scalar):
+    def scatter_pair(velocity: wp.array(dtype=acc.velocity), phi: wp.array(dtype=scalar), k: int, site_a: int,
+                     site_b: int, ux: scalar, uy: scalar):
         """``scatter`` at nodes k and k + block, both loads before either reduction (which may alias them, so the
         compiler keeps them in order): twice the loads in flight."""
         p_a = load(phi, k)

@@ -155,8 +155,8 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
 
     @wp.func
     def node_inputs(k: int, r: int, c: int, site: int, phi: wp.array(dtype=scalar), sums: wp.array(dtype=acc.sums),
-                    velocity: wp.array(dtype=acc.velocity), y0_phi: wp.array(dtype=scalar), prev_phi: wp.array(dtype=scalar),
-                    k1_phi: wp.array(dtype=scalar)):
+                    velocity: wp.array(dtype=acc.velocity), y0_phi: wp.array(dtype=scalar),
+                    prev_phi: wp.array(dtype=scalar), k1_phi: wp.array(dtype=scalar)):
         """What node k = (r, c) at lattice ``site`` reads: its stencil neighbourhood, the tissue's sum phi^2 and
         velocity there, and y0, RKL2's Y_{j-2} and k1 at the node (zero where the update reads none)."""
         hood = neighbourhood(phi, k, r, c, P)
@@ -177,8 +177,8 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
     @wp.func
     def advance_pair(ka: int, pair: bool, r: int, c: int, rb: int, cb: int, site_a: int, site_b: int, x0: int, y0: int,
                      w: scalar, com: vec4, phi: wp.array(dtype=scalar), sums: wp.array(dtype=acc.sums),
-                     velocity: wp.array(dtype=acc.velocity), y0_phi: wp.array(dtype=scalar), prev_phi: wp.array(dtype=scalar),
-                     k1_phi: wp.array(dtype=scalar), ch_bulk: scalar, ch_grad: scalar, area_term: scalar,
+                     velocity: wp.array(dtype=acc.velocity), y0_phi: wp.array(dtype=scalar),
+                     prev_phi: wp.array(dtype=scalar), k1_phi: wp.array(dtype=scalar), ch_bulk: scalar, ch_grad: scalar, area_term: scalar,
                      rep_coef: scalar, ux: scalar, uy: scalar, h: scalar, recurrence: vec4, trig_x: wp.array(dtype=vec2),
                      trig_y: wp.array(dtype=vec2), rate_phi: wp.array(dtype=scalar), out_phi: wp.array(dtype=scalar),
                      moved_phi: wp.array(dtype=scalar)):

@@ -171,7 +171,8 @@ def test_deterministic_kernels_reduce_in_integers_only(scalar, tmp_path):
     integer = 0
     for kernel in kernels:
         ptx = _ptx(kernel, tmp_path / kernel.key)
-        reductions = [line for line in ptx.splitlines() if ".global.add" in line and ("red." in line or "atom." in line)]
+        reductions = [line for line in ptx.splitlines()
+                      if ".global.add" in line and ("red." in line or "atom." in line)]
         assert not [line for line in reductions if ".f32" in line or ".f64" in line], kernel.key
         integer += sum(".u64" in line or ".s64" in line for line in reductions)
     assert integer > 0

@@ -313,7 +313,8 @@ class Simulation:
 
         def assemble(h):
             c = h["centre_sums"].astype(np.float64)
-            sums, velocity, sum_phi = (accumulators.decode(h[name], self.scalar) for name in ("sums", "velocity", "sum_phi"))
+            sums, velocity, sum_phi = (accumulators.decode(h[name], self.scalar)
+                                       for name in ("sums", "velocity", "sum_phi"))
             force = h["force"]
             fields = dict(phi_sum=sum_phi, Qxx=sums[..., 2], Qxy=sums[..., 3], vx=velocity[..., 0],
                           vy=velocity[..., 1], pressure=h["pressure"], sigma_xx=h["sxx"], sigma_xy=h["sxy"],

@@ -203,7 +203,8 @@ class Stepper:
         min_blocks = 0 if device.is_cpu else CUDA_MIN_BLOCKS
         lanes = {} if device.is_cpu else CUDA_LANES
         det = numerics.deterministic
-        self.ordered = device.is_cuda and ordered_launch(N, device.sm_count) if ORDERED_LAUNCH is None else ORDERED_LAUNCH
+        ordered = device.is_cuda and ordered_launch(N, device.sm_count)
+        self.ordered = ordered if ORDERED_LAUNCH is None else ORDERED_LAUNCH
         self.kernels = _Kernels(scalar, model.terms(), nine, det, P, self.block, min_blocks=min_blocks,
                                 updates=dict.fromkeys(step_updates(numerics.integrator, numerics.stages)), lanes=lanes,
                                 ordered=self.ordered)
