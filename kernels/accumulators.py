@@ -11,7 +11,8 @@ Two representations, one per build:
   is rounded to that grid, and integer addition is associative, so a site's sum is the same in whatever order the
   nodes arrive: bit-identical reruns and restarts on every device, whichever block serves which cell. float32
   keeps 32 fraction bits (resolution 2.3e-10, range +-2.1e9: finer than float32's own rounding of any sum above
-  4e-3); float64 keeps 44 (5.7e-14, range +-5.2e5).
+  4e-3); float64 keeps 44 (5.7e-14, range +-5.2e5). On CUDA each component is one ``red.global.add.u64`` on the
+  flat array: Warp's ``atomic_add``, with its strided index, took Heun's corrector from 64 registers to 72.
 
 Reads return the scalar type in both, so the kernels that use the sums are the same source. ``decode`` reads a
 copy on the host. Sites are read component by component: one ``ld.global.v4``/``.v2`` per site measured 2-3 %
@@ -39,6 +40,17 @@ _VECTOR_STORE = """
 _RED = """
 #if defined(__CUDA_ARCH__) && (__CUDA_ARCH__ >= 900)
     asm volatile("red.global.add.v{n}.f32 [%0], {{{regs}}};" :: "l"(a.data + k), {values} : "memory");
+#else
+    for (int c = 0; c < {n}; ++c)
+        wp::atomic_add(&(a.data[k].c[c]), v.c[c]);
+#endif
+"""
+
+
+_INTEGER_RED = """
+#if defined(__CUDA_ARCH__)
+    for (int c = 0; c < {n}; ++c)
+        asm volatile("red.global.add.u64 [%0], %1;" :: "l"(a.data[k].c + c), "l"(v.c[c]) : "memory");
 #else
     for (int c = 0; c < {n}; ++c)
         wp::atomic_add(&(a.data[k].c[c]), v.c[c]);
@@ -122,6 +134,7 @@ def _fixed(scalar) -> Accumulators:
     element4, element2, store4, store2 = (native_load(fixed4), native_load(fixed2), native_write(fixed4),
                                           native_write(fixed2))
     store = native_write(wp.int64)
+    red4, red2 = native_write(fixed4, _INTEGER_RED.format(n=4)), native_write(fixed2, _INTEGER_RED.format(n=2))
 
     @wp.func
     def to_fixed(x: scalar) -> wp.int64:
@@ -156,11 +169,11 @@ def _fixed(scalar) -> Accumulators:
 
     @wp.func
     def add4(a: wp.array(dtype=fixed4), k: int, v: vec4):
-        wp.atomic_add(a, k, fixed4(to_fixed(v[0]), to_fixed(v[1]), to_fixed(v[2]), to_fixed(v[3])))
+        red4(a, k, fixed4(to_fixed(v[0]), to_fixed(v[1]), to_fixed(v[2]), to_fixed(v[3])))
 
     @wp.func
     def add2(a: wp.array(dtype=fixed2), k: int, v: vec2):
-        wp.atomic_add(a, k, fixed2(to_fixed(v[0]), to_fixed(v[1])))
+        red2(a, k, fixed2(to_fixed(v[0]), to_fixed(v[1])))
 
     @wp.func
     def add(a: wp.array(dtype=wp.int64), k: int, v: scalar):

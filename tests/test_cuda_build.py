@@ -126,12 +126,14 @@ def _kernel_registers():
 
 
 @pytest.mark.skipif(shutil.which("ptxas") is None, reason="needs the CUDA toolkit's ptxas (scripts/kernel_registers.py)")
-def test_stepping_kernels_fit_eight_blocks_of_128_lanes_per_sm(tmp_path):
+@pytest.mark.parametrize("deterministic", [False, True], ids=["default", "deterministic"])
+def test_stepping_kernels_fit_eight_blocks_of_128_lanes_per_sm(tmp_path, deterministic):
     """``stepper.CUDA_CELL_BLOCK`` gives 128 lanes per cell and counts on eight blocks per SM: that holds
     only while no stepping kernel needs more than 65536 / (8 * 128) = 64 registers a thread. Assembled for sm_90
-    by ptxas (whose counts equal Nsight Compute's on the H100), float32, the paper preset's patch, without spills."""
+    by ptxas (whose counts equal Nsight Compute's on the H100), float32, the paper preset's patch, without spills; in
+    deterministic mode too (its integer reductions by Warp's strided ``atomic_add`` took the corrector to 72)."""
     kernel_registers = _kernel_registers()
-    ks = _Kernels(wp.float32, Terms(), False, False, P, 128)
+    ks = _Kernels(wp.float32, Terms(), False, deterministic, P, 128)
     for kernel in (ks.force_and_torque, *ks.rate_update.values()):
         registers, spills = kernel_registers.usage(kernel, shutil.which("ptxas"), tmp_path / kernel.key)
         assert registers <= 64 and spills == 0, (kernel.key, registers, spills)
