@@ -107,6 +107,7 @@ def main(argv=None):
     ap.add_argument("--block", type=int, nargs="+", default=[128, 256])
     ap.add_argument("--min-blocks", type=int, nargs="+", default=[0], help="__launch_bounds__ blocks per SM (stepper.CUDA_MIN_BLOCKS)")
     ap.add_argument("--float64", action="store_true")
+    ap.add_argument("--deterministic", action="store_true", help="deterministic mode's kernels (fixed-point lattice sums)")
     ap.add_argument("--ordered", action="store_true",
                     help="the kernels that serve cells in space order (warpcell.stepper.ordered_launch)")
     ap.add_argument("--memory-order", action="store_true", help="also each loop's global loads/stores/reductions (nvdisasm)")
@@ -120,7 +121,8 @@ def main(argv=None):
     print(f"{'lanes':>5} {'min blocks':>10}  {'kernel':<13} {'registers':>9}  spill bytes")
     with tempfile.TemporaryDirectory() as tmp:
         for block, min_blocks in itertools.product(args.block, args.min_blocks):
-            ks = _Kernels(scalar, Terms(), False, False, args.patch, block, min_blocks=min_blocks, ordered=args.ordered)
+            ks = _Kernels(scalar, Terms(), False, args.deterministic, args.patch, block, min_blocks=min_blocks,
+                          ordered=args.ordered)
             named = [("forces", ks.force_and_torque), *((u.value, k) for u, k in ks.rate_update.items())]
             for name, kernel in named:
                 where = Path(tmp) / f"{block}-{min_blocks}-{name}"
