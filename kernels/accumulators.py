@@ -37,20 +37,9 @@ _VECTOR_STORE = """
 #endif
 """
 
-_RED = """
-#if defined(__CUDA_ARCH__) && (__CUDA_ARCH__ >= 900)
-    asm volatile("red.global.add.v{n}.f32 [%0], {{{regs}}};" :: "l"(a.data + k), {values} : "memory");
-#else
-    for (int c = 0; c < {n}; ++c)
-        wp::atomic_add(&(a.data[k].c[c]), v.c[c]);
-#endif
-"""
-
-
-_INTEGER_RED = """
-#if defined(__CUDA_ARCH__)
-    for (int c = 0; c < {n}; ++c)
-        asm volatile("red.global.add.u64 [%0], %1;" :: "l"(a.data[k].c + c), "l"(v.c[c]) : "memory");
+_REDUCE = """
+#if {device}
+{reduce}
 #else
     for (int c = 0; c < {n}; ++c)
         wp::atomic_add(&(a.data[k].c[c]), v.c[c]);
@@ -63,9 +52,19 @@ def _vector_store(n: int) -> str:
 
 
 def _red(n: int) -> str:
+    """a[k] += v for a float32 n-vector: one ``red.global.add.v{n}.f32`` on Hopper and later, else per component."""
     regs = ", ".join(f"%{j + 1}" for j in range(n))
     values = ", ".join(f'"f"(v.c[{j}])' for j in range(n))
-    return _RED.format(n=n, regs=regs, values=values)
+    reduce = (f'    asm volatile("red.global.add.v{n}.f32 [%0], {{{regs}}};" :: "l"(a.data + k), {values} : '
+              '"memory");')
+    return _REDUCE.format(device="defined(__CUDA_ARCH__) && (__CUDA_ARCH__ >= 900)", reduce=reduce, n=n)
+
+
+def _integer_red(n: int) -> str:
+    """a[k] += v for an int64 n-vector: one ``red.global.add.u64`` per component on CUDA."""
+    reduce = (f"    for (int c = 0; c < {n}; ++c)\n"
+              '        asm volatile("red.global.add.u64 [%0], %1;" :: "l"(a.data[k].c + c), "l"(v.c[c]) : "memory");')
+    return _REDUCE.format(device="defined(__CUDA_ARCH__)", reduce=reduce, n=n)
 
 
 def _warp_add(dtype):
@@ -134,7 +133,7 @@ def _fixed(scalar) -> Accumulators:
     element4, element2, store4, store2 = (native_load(fixed4), native_load(fixed2), native_write(fixed4),
                                           native_write(fixed2))
     store = native_write(wp.int64)
-    red4, red2 = native_write(fixed4, _INTEGER_RED.format(n=4)), native_write(fixed2, _INTEGER_RED.format(n=2))
+    red4, red2 = native_write(fixed4, _integer_red(4)), native_write(fixed2, _integer_red(2))
 
     @wp.func
     def to_fixed(x: scalar) -> wp.int64:
