@@ -2,7 +2,9 @@
 or along a Z-order curve (a trial order, ``bench.py --order curve``): for each run of ``resident``
 consecutive blocks, the distinct lattice sites under their patches, in MB of the lattice fields a Heun evaluation
 reads and writes per site, against the card's L2; and how many of those blocks' patches cover a touched site on
-average (the blocks that add into one site at the same time).
+average (the blocks that add into one site at the same time). A model, not a measurement: it assumes the blocks
+run in launch order, ``resident`` at a time (128 lanes: 8 blocks per SM, 1 056 on 132 SMs; 256 lanes: 528), and
+counts only the lattice sums, not the patches.
 
     python scripts/cell_locality.py --cells 896 14336 114688 --resident 528 1056
     python scripts/cell_locality.py --cells 14336 --group 2 4 8
@@ -10,17 +12,9 @@ average (the blocks that add into one site at the same time).
 ``--group`` models a design not built (option (d), docs/BENCHMARKS.md): one block serving ``g`` consecutive cells,
 their patches' lattice sums staged in a shared-memory tile over the group's bounding box, so that the block gathers
 and reduces each site once for all its patches. It prints how many lattice accesses per patch node that leaves
-(the distinct sites under the group's patches over its g P² nodes), the tile's size, and the bytes a Heun step
-requests from the L2 per patch node by the model below, against the engine's.
-
-The L2 model (float32, J != 0; checked against session 12's Nsight Compute counters in docs/BENCHMARKS.md): per patch
-node and Heun step, float32 phi is requested 9 times (the 7 passes of ``bench.patch_passes``, and each rate kernel's
-second walk, which reads back the new state it wrote to sum it), the lattice 128 bytes (each forces kernel gathers
-the float4 sums and reduces the float2 velocity; each rate kernel gathers both and reduces the next state's sums),
-and each rate kernel zeroes one set of lattice fields per site. Grouping scales only the lattice term.
-
-A model, not a measurement: it assumes the blocks run in launch order, ``resident`` at a time (128 lanes:
-8 blocks per SM, 1 056 on 132 SMs; 256 lanes: 528), and counts only the lattice sums, not the patches.
+(the distinct sites under the group's patches over its g P² nodes), the tile's size, and the bytes per patch node
+a Heun step requests from the L2, against the engine's, by ``l2_ceiling.requested_bytes`` (a model that fits
+session 12's counters; grouping scales only its lattice term).
 """
 
 from __future__ import annotations
@@ -29,21 +23,11 @@ import argparse
 
 import numpy as np
 
-from bench import PAPER, RANDOM_MAX, paper_side, patch_passes, z_order  # bench.py's scenes, patch, passes, trial order
+from bench import PAPER, RANDOM_MAX, paper_side, z_order  # the scenes bench.py runs, its patch, and its trial order
+from l2_ceiling import requested_bytes
 from warpcell import cell_order, initial
-from warpcell.stepper import step_updates
 
 SITE_BYTES = 3 * 16 + 3 * 4 + 3 * 8  # three sets of float4 sums, sum phi and float2 velocity (float32)
-HEUN = step_updates("heun", 0)
-PATCH_L2_BYTES = 4 * (sum(map(patch_passes, HEUN)) + sum(u.fills for u in HEUN))  # per node and Heun step (docstring)
-LATTICE_L2_BYTES = 2 * (16 + 8) + 2 * (16 + 8 + 16)  # per node and Heun step: forces' and rate kernels' gathers and reductions
-CLEAR_L2_BYTES = 2 * (16 + 4 + 8)  # per site and Heun step: each rate kernel zeroes one set
-
-
-def l2_bytes_per_node(n_cells: int, L: int, P: int, lattice_accesses: float = 1.0) -> float:
-    """Bytes a Heun step requests from the L2 per patch node (the model of the module docstring), with the lattice
-    gathered and reduced ``lattice_accesses`` times per node (1 in the engine)."""
-    return PATCH_L2_BYTES + CLEAR_L2_BYTES * L * L / (n_cells * P * P) + LATTICE_L2_BYTES * lattice_accesses
 
 
 def working_sets(origin: np.ndarray, order: np.ndarray, L: int, P: int, resident: int):
@@ -100,7 +84,7 @@ def main(argv=None):
                 union, box = group_footprints(origin, order, L, args.patch, g)
                 p50, p90 = np.percentile(box, [50, 90])
                 u = union.mean() / (g * args.patch ** 2)
-                engine, grouped = (l2_bytes_per_node(n, L, args.patch, a) for a in (1.0, u))
+                engine, grouped = (sum(requested_bytes(n, args.patch, L, a)) / (n * args.patch ** 2) for a in (1.0, u))
                 print(f"N={n:>7} L={L:>5} g={g:>2} {name:8s}: {u:4.2f} lattice accesses per node; tile of {p50:6.0f} "
                       f"sites (median), {p90:6.0f} (90 %), {box.max():6.0f} (max), {p90 * 16 / 1024:5.1f} KB of float4 "
                       f"sums at 90 %; L2 bytes per node a Heun step {grouped:5.1f} (engine {engine:5.1f}): "

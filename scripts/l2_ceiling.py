@@ -10,6 +10,13 @@ far.
     python scripts/l2_ceiling.py --from-csv ncu_14336.csv --cells 14336 --copy-GBps 3003    # a saved run, anywhere
     python scripts/l2_ceiling.py --from-log docs/results/h100-2026-12-14-session12/call1/ncu_curve.log \
         --cells 14336 --patch 45 --copy-GBps 3004        # ncu's text log with the SpeedOfLight section
+    python scripts/l2_ceiling.py --from-log docs/results/h100-2026-12-14-session12/call1/ncu_curve.log \
+        --fit-with docs/results/h100-2026-12-14-session12/call1/ncu_seeded.log --lattice-accesses 0.49 \
+        --cells 14336 --patch 45 --copy-GBps 3004        # the L2's work fitted, and option (d)'s step
+
+Each kernel's row also has the bytes it requests from the L2 by a model (``requested_bytes``) and the rate they imply
+at its L2 throughput. Across blocks served in curve order and as seeded (session 12) that rate differs (5.6 and 3.6
+TB/s): the L2 also works through its misses' DRAM traffic, which ``--fit-with`` fits as a second term.
 """
 
 from __future__ import annotations
@@ -47,6 +54,43 @@ ROW = re.compile(r"^\s+(\S.*?)\s{2,}(\S+)\s+([\d,.]+)$")
 SECTION_ROWS = {"Duration": "gpu__time_duration.sum", "L2 Cache Throughput": "lts__throughput.avg.pct_of_peak_sustained_elapsed",
                 "DRAM Throughput": "dram__throughput.avg.pct_of_peak_sustained_elapsed",
                 "L2 Hit Rate": "lts__t_sector_hit_rate.pct", "Memory Throughput": "dram_bytes_per_s"}
+
+
+def requested_bytes(cells: int, P: int, L: int, lattice_accesses: float = 1.0) -> list[float]:
+    """A model of the bytes each kernel of a Heun step (forces, predictor, forces, corrector) requests from the L2,
+    float32, J != 0. Per patch node: a forces kernel reads phi and gathers the float4 sums, then reduces the float2
+    velocity; a rate kernel walks the patch buffers its ``bench.patch_passes`` say (less the forces' read of its
+    input) and reads back the new state it wrote to sum it, gathers the sums and the velocity and reduces the next
+    state's sums. Per site, each rate kernel zeroes one set of lattice fields. ``lattice_accesses``: how often a
+    node's site is gathered and reduced (1 here; less if a block served several cells: ``cell_locality.py``)."""
+    import bench
+    from warpcell.stepper import step_updates
+
+    nodes, sites = cells * P * P, L * L
+    forces = nodes * (4 + (16 + 8) * lattice_accesses)
+    out = []
+    for update in step_updates("heun", 0):
+        rate = nodes * (4 * (bench.patch_passes(update) - 1 + update.fills) + (16 + 8 + 16) * lattice_accesses)
+        out += [forces, rate + (16 + 4 + 8) * sites * update.fills]
+    return out
+
+
+def busy_s(k: dict) -> float:
+    """A kernel's time at the L2's peak: its time x its L2 throughput in % of peak."""
+    return k["gpu__time_duration.sum"] * k["lts__throughput.avg.pct_of_peak_sustained_elapsed"] / 100
+
+
+def fit_l2_work(runs: list[tuple[list[dict], list[float]]]) -> tuple[float, float, float]:
+    """Fit busy_s = requested / A + DRAM bytes / B over the kernels of several profiled runs of one scene, each given
+    as (kernels, their ``requested_bytes``): the L2 works through the bytes the kernels request and, besides, the
+    DRAM traffic of its misses. Returns A and B (bytes/s) and the largest residual, relative to busy_s."""
+    import numpy as np
+
+    rows = [(b, k["dram_bytes"], busy_s(k)) for kernels, model in runs for k, b in zip(kernels, model)]
+    x = np.array([r[:2] for r in rows])
+    y = np.array([r[2] for r in rows])
+    (inv_a, inv_b), *_ = np.linalg.lstsq(x, y, rcond=None)
+    return 1 / inv_a, 1 / inv_b, float(np.max(np.abs(x @ [inv_a, inv_b] - y) / y))
 
 
 def run_ncu(cells: int, csv_path: Path, metrics: list[str]) -> int:
@@ -100,12 +144,17 @@ def read_log(text: str) -> list[dict]:
     return kernels
 
 
+def read_saved(path: Path) -> list[dict]:
+    """A saved run: ncu's CSV (``read_kernels``) or its text log (``read_log``)."""
+    text = path.read_text()
+    return read_kernels(text) if any(line.startswith('"ID"') for line in text.splitlines()) else read_log(text)
+
+
 def ceiling(kernels: list[dict], floor_bytes: float, copy_Bps: float, node_evals: float) -> dict:
     """The step's measured time and its time with each kernel at the L2's (DRAM's) peak: a kernel at u % of a unit's
     peak for d seconds needs at least d u / 100 there. Fractions are of the copy roofline by the floor's bytes."""
     t = sum(k["gpu__time_duration.sum"] for k in kernels)
-    t_l2 = sum(k["gpu__time_duration.sum"] * k["lts__throughput.avg.pct_of_peak_sustained_elapsed"] / 100
-               for k in kernels)
+    t_l2 = sum(busy_s(k) for k in kernels)
     t_dram = sum(k["gpu__time_duration.sum"] * k["dram__throughput.avg.pct_of_peak_sustained_elapsed"] / 100
                  for k in kernels)
     t_target = floor_bytes / (0.5 * copy_Bps)  # the step time of 50 % of the roofline
@@ -118,11 +167,13 @@ def ceiling(kernels: list[dict], floor_bytes: float, copy_Bps: float, node_evals
                 floor_bytes=floor_bytes)
 
 
-def report(kernels: list[dict], c: dict, nodes_per_eval: float) -> str:
-    """A row per kernel (its traffic per patch node of its evaluation), then the step and its ceilings."""
+def report(kernels: list[dict], c: dict, nodes_per_eval: float, model: list[float]) -> str:
+    """A row per kernel (its traffic per patch node of its evaluation, and the L2's throughput that the bytes
+    ``requested_bytes`` models imply: model bytes / (time x L2 % of peak)), then the step and its ceilings."""
     out = [f"{'kernel':34} {'us':>8} {'L2 %':>6} {'DRAM %':>7} {'hit %':>6} {'L2 B/node':>10} "
-           f"{'rd':>6} {'wr':>6} {'red':>6} {'atom':>6} {'DRAM MB':>8}"]
-    for k in kernels:
+           f"{'rd':>6} {'wr':>6} {'red':>6} {'atom':>6} {'DRAM MB':>8} {'model MB':>9} {'TB/s':>5}"]
+    for k, b in zip(kernels, model if len(model) == len(kernels) else [math.nan] * len(kernels)):
+        busy = busy_s(k)
         sectors = {op: k.get(f"lts__t_sectors_op_{op}.sum", math.nan) * SECTOR / nodes_per_eval
                    for op in ("read", "write", "red", "atom")}
         out.append(f"{k['name'][:34]:34} {1e6 * k['gpu__time_duration.sum']:8.1f} "
@@ -131,7 +182,7 @@ def report(kernels: list[dict], c: dict, nodes_per_eval: float) -> str:
                    f"{k.get('lts__t_sector_hit_rate.pct', math.nan):6.1f} "
                    f"{k['lts__t_sectors.sum'] * SECTOR / nodes_per_eval:10.1f} "
                    + " ".join(f"{sectors[op]:6.1f}" for op in ("read", "write", "red", "atom"))
-                   + f" {k['dram_bytes'] / 1e6:8.1f}")
+                   + f" {k['dram_bytes'] / 1e6:8.1f} {b / 1e6:9.1f} {b / busy / 1e12:5.2f}")
     out += [
         f"step: {1e6 * c['step_s']:.1f} us = {c['steps_per_s']:.1f} steps/s, {100 * c['fraction']:.1f} % of the roofline "
         f"(floor {c['floor_bytes'] / 1e9:.3f} GB a step)",
@@ -152,6 +203,12 @@ def main(argv=None):
     ap.add_argument("--from-log", type=Path, default=None, help="read ncu's text log (SpeedOfLight section) instead")
     ap.add_argument("--patch", type=int, default=None, help="the patch side of the profiled run (default the preset's)")
     ap.add_argument("--copy-GBps", type=float, default=None, help="the copy roofline (default: measured here)")
+    ap.add_argument("--fit-with", type=Path, nargs="*", default=[],
+                    help="other saved runs of this scene (ncu logs or CSVs): fit the L2's work to requested and DRAM "
+                         "bytes over all of them (fit_l2_work)")
+    ap.add_argument("--lattice-accesses", type=float, default=None,
+                    help="with --fit-with: the step if each node's site were gathered and reduced this often "
+                         "(cell_locality.py --group), at this run's DRAM bytes")
     args = ap.parse_args(argv)
     import bench
 
@@ -177,12 +234,27 @@ def main(argv=None):
         copy_Bps = bench.copy_bandwidth(wp.get_device("cuda"))
     else:
         copy_Bps = args.copy_GBps * 1e9
-    kernels = read_log(args.from_log.read_text()) if args.from_log else read_kernels(path.read_text())
+    kernels = read_saved(args.from_log or path)
     nodes = args.cells * P * P
     floor = bench.min_bytes_per_step(args.cells, P, L, 4, 2)
     print(f"{args.cells} cells, L = {L}, P = {P}, Heun, float32; copy {copy_Bps / 1e9:.0f} GB/s; "
-          f"L2 B/node: sector bytes per patch node of one evaluation")
-    print(report(kernels, ceiling(kernels, floor, copy_Bps, 2 * nodes), nodes))
+          f"L2 B/node: sector bytes per patch node of one evaluation; model MB: requested_bytes, and TB/s: the L2's "
+          f"peak it implies")
+    model = requested_bytes(args.cells, P, L)
+    c = ceiling(kernels, floor, copy_Bps, 2 * nodes)
+    print(report(kernels, c, nodes, model))
+    if args.fit_with:
+        runs = [(kernels, model)] + [(read_saved(path), model) for path in args.fit_with]
+        a, b, residual = fit_l2_work(runs)
+        print(f"fit over {len(runs)} runs: the L2 works through requested bytes at {a / 1e12:.2f} TB/s and DRAM bytes "
+              f"at {b / 1e12:.2f} TB/s (largest residual {100 * residual:.1f} % of a kernel's time at the L2's peak)")
+        if args.lattice_accesses is not None:
+            fewer = requested_bytes(args.cells, P, L, args.lattice_accesses)
+            t = sum(r / a + k["dram_bytes"] / b for r, k in zip(fewer, kernels))
+            print(f"lattice gathered and reduced {args.lattice_accesses:g} times per node: at the L2's peak "
+                  f"{1e6 * t:.1f} us = {100 * floor / t / copy_Bps:.1f} % of the roofline ({c['l2_step_s'] / t:.2f} x "
+                  f"less L2 work); at this run's {100 * c['l2_step_s'] / c['step_s']:.0f} % of that peak "
+                  f"{100 * floor / (t * c['step_s'] / c['l2_step_s']) / copy_Bps:.1f} %")
 
 
 if __name__ == "__main__":

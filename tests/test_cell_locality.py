@@ -1,11 +1,10 @@
 """scripts/cell_locality.py's model of option (d), several cells per block: the sites under a group's patches and
-its bounding box on the periodic lattice, and the L2 bytes per node that leaves."""
+its bounding box on the periodic lattice."""
 
 import sys
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
 import cell_locality  # noqa: E402
@@ -31,9 +30,3 @@ def test_disjoint_patches_save_nothing():
     P = 7
     union, _ = footprint([(0, 0), (20, 0), (0, 20), (20, 20)], 64, P)
     assert union == 4 * P * P
-
-
-def test_only_the_lattice_term_scales_with_the_accesses_per_node():
-    full, none = (cell_locality.l2_bytes_per_node(100, 160, 41, a) for a in (1.0, 0.0))
-    assert full - none == pytest.approx(cell_locality.LATTICE_L2_BYTES)
-    assert none == pytest.approx(cell_locality.PATCH_L2_BYTES + cell_locality.CLEAR_L2_BYTES * 160 ** 2 / (100 * 41 ** 2))

@@ -85,3 +85,38 @@ def test_reads_the_text_log_of_the_speed_of_light_section():
     assert rates["gpu__time_duration.sum"] == pytest.approx(0.35e-3) and rates["dram_bytes"] == pytest.approx(1.29e12 * 0.35e-3)
     c = l2_ceiling.ceiling(kernels, floor_bytes=0.71e9, copy_Bps=3.004e12, node_evals=1.0)
     assert c["l2_step_s"] == pytest.approx(202.66e-6 * 0.7043 + 0.35e-3 * 0.7927)
+
+
+def test_requested_bytes_scale_only_the_lattice_term_with_its_accesses():
+    cells, P, L = 100, 41, 160
+    full, none = (l2_ceiling.requested_bytes(cells, P, L, a) for a in (1.0, 0.0))
+    per_node = [(f - n) / (cells * P * P) for f, n in zip(full, none)]
+    assert per_node == pytest.approx([16 + 8, 16 + 8 + 16] * 2)  # forces, predictor, forces, corrector
+    # without the lattice: phi once per forces kernel; the predictor reads phi, writes phi* and reads it back, the
+    # corrector also reads y0; each rate kernel zeroes one set of lattice fields (28 B a site)
+    assert [n / (cells * P * P) for n in none[::2]] == pytest.approx([4, 4])
+    assert [n - 28 * L * L for n in none[1::2]] == pytest.approx([12 * cells * P * P, 16 * cells * P * P])
+
+
+def test_the_byte_model_implies_one_l2_throughput_for_every_kernel_of_session_12():
+    """The model fits the counters: each kernel's modelled bytes over its time at the L2's measured share of peak
+    come out at one rate (H100, 14 336 cells, P = 45), as they would if the L2's work were those bytes."""
+    log = Path(__file__).resolve().parents[1] / "docs/results/h100-2026-12-14-session12/call1/ncu_curve.log"
+    kernels = l2_ceiling.read_log(log.read_text())
+    model = l2_ceiling.requested_bytes(14336, 45, 1600)
+    rates = [b / (k["gpu__time_duration.sum"] * k["lts__throughput.avg.pct_of_peak_sustained_elapsed"] / 100)
+             for k, b in zip(kernels, model)]
+    assert len(kernels) == 4
+    assert max(rates) / min(rates) < 1.1
+
+
+def test_the_fit_recovers_the_rates_it_was_made_with():
+    a, b = 7e12, 5e12
+    model = [1e9, 2e9, 1e9, 3e9]
+    runs = []
+    for dram in ([0.2e9, 0.5e9, 0.2e9, 0.6e9], [0.7e9, 1.5e9, 0.7e9, 1.7e9]):
+        kernels = [{"gpu__time_duration.sum": 2 * (r / a + d / b), "lts__throughput.avg.pct_of_peak_sustained_elapsed": 50.0,
+                    "dram_bytes": d} for r, d in zip(model, dram)]
+        runs.append((kernels, model))
+    fit_a, fit_b, residual = l2_ceiling.fit_l2_work(runs)
+    assert fit_a == pytest.approx(a) and fit_b == pytest.approx(b) and residual < 1e-9
