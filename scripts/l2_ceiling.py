@@ -243,8 +243,13 @@ def main(argv=None):
     model = requested_bytes(args.cells, P, L)
     c = ceiling(kernels, floor, copy_Bps, 2 * nodes)
     print(report(kernels, c, nodes, model))
+    if args.lattice_accesses is not None and not args.fit_with:
+        sys.exit("l2_ceiling: --lattice-accesses needs the fit: give --fit-with and another saved run of this scene")
     if args.fit_with:
         runs = [(kernels, model)] + [(read_saved(path), model) for path in args.fit_with]
+        if any(len(k) != len(model) for k, _ in runs):
+            sys.exit(f"l2_ceiling: the fit needs one Heun step per run, {len(model)} launches (forces, predictor, "
+                     f"forces, corrector); a run here has {[len(k) for k, _ in runs]}")
         a, b, residual = fit_l2_work(runs)
         print(f"fit over {len(runs)} runs: the L2 works through requested bytes at {a / 1e12:.2f} TB/s and DRAM bytes "
               f"at {b / 1e12:.2f} TB/s (largest residual {100 * residual:.1f} % of a kernel's time at the L2's peak)")
