@@ -180,7 +180,8 @@ def build(scalar, terms: Terms, nine_point: bool, update: Update, clear: bool, P
                      velocity: wp.array(dtype=acc.velocity), y0_phi: wp.array(dtype=scalar),
                      prev_phi: wp.array(dtype=scalar), k1_phi: wp.array(dtype=scalar), ch_bulk: scalar,
                      ch_grad: scalar, area_term: scalar, rep_coef: scalar, ux: scalar, uy: scalar, h: scalar,
-                     recurrence: vec4, trig_x: wp.array(dtype=vec2), trig_y: wp.array(dtype=vec2), rate_phi: wp.array(dtype=scalar), out_phi: wp.array(dtype=scalar),
+                     recurrence: vec4, trig_x: wp.array(dtype=vec2), trig_y: wp.array(dtype=vec2),
+                     rate_phi: wp.array(dtype=scalar), out_phi: wp.array(dtype=scalar),
                      moved_phi: wp.array(dtype=scalar)):
         """Nodes ka = (r, c) and, if ``pair``, ka + block = (rb, cb) at lattice sites site_a and site_b: all loads of
         both before any store (the stores may alias the loads, so the compiler keeps them in order, and one node's
