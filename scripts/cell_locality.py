@@ -79,12 +79,14 @@ def main(argv=None):
                                  np.zeros((n, 1), np.int64)], axis=1)
         lattice = L * L * SITE_BYTES / 1e6
         orders = (("bands", cell_order.spatial_order(origin, L, L)), ("Z-order", z_order(origin, L, L)))
+        nodes = n * args.patch ** 2
+        engine = sum(requested_bytes(n, args.patch, L)) / nodes
         for g in args.group:
             for name, order in orders:
                 union, box = group_footprints(origin, order, L, args.patch, g)
                 p50, p90 = np.percentile(box, [50, 90])
                 u = union.mean() / (g * args.patch ** 2)
-                engine, grouped = (sum(requested_bytes(n, args.patch, L, a)) / (n * args.patch ** 2) for a in (1.0, u))
+                grouped = sum(requested_bytes(n, args.patch, L, u)) / nodes
                 print(f"N={n:>7} L={L:>5} g={g:>2} {name:8s}: {u:4.2f} lattice accesses per node; tile of {p50:6.0f} "
                       f"sites (median), {p90:6.0f} (90 %), {box.max():6.0f} (max), {p90 * 16 / 1024:5.1f} KB of float4 "
                       f"sums at 90 %; L2 bytes per node a Heun step {grouped:5.1f} (engine {engine:5.1f}): "
@@ -94,8 +96,7 @@ def main(argv=None):
         for resident in args.resident:
             if resident > n:
                 continue
-            for name, order in (("seeded", np.arange(n)), ("bands", cell_order.spatial_order(origin, L, L)),
-                                ("Z-order", z_order(origin, L, L))):
+            for name, order in (("seeded", np.arange(n)), *orders):
                 ws, cover = working_sets(origin, order, L, args.patch, resident)
                 print(f"N={n:>7} L={L:>5} ({'random' if random else 'triangular'}) resident={resident:>5} "
                       f"{name:8s}: {ws.mean():7.1f} MB touched at once (max {ws.max():6.1f}) of {lattice:7.1f} MB, "

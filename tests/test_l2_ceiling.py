@@ -104,8 +104,7 @@ def test_the_byte_model_implies_one_l2_throughput_for_every_kernel_of_session_12
     log = Path(__file__).resolve().parents[1] / "docs/results/h100-2026-12-14-session12/call1/ncu_curve.log"
     kernels = l2_ceiling.read_log(log.read_text())
     model = l2_ceiling.requested_bytes(14336, 45, 1600)
-    rates = [b / (k["gpu__time_duration.sum"] * k["lts__throughput.avg.pct_of_peak_sustained_elapsed"] / 100)
-             for k, b in zip(kernels, model)]
+    rates = [b / l2_ceiling.busy_s(k) for k, b in zip(kernels, model)]
     assert len(kernels) == 4
     assert max(rates) / min(rates) < 1.1
 
