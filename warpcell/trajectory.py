@@ -436,9 +436,8 @@ class Trajectory:
     ``time`` (n_frames,) float64, ``step`` (n_frames,) int64.
     """
 
-    def __init__(self, path: str, group, attrs: dict, arrays: dict):
+    def __init__(self, path: str, attrs: dict, arrays: dict):
         self.path = path
-        self._g = group
         self._arrays = arrays
         self.attrs = attrs
         self.scene = attrs.get("scene")
@@ -561,8 +560,8 @@ def open_trajectory(path: str | os.PathLike, *, verify: bool = False) -> Traject
     is read and checked at open (otherwise field and cell chunks are checked when read).
     """
     p = os.fspath(path)
-    g, attrs, arrays = _check_root(p, "r")
-    t = Trajectory(p, g, attrs, arrays)
+    _, attrs, arrays = _check_root(p, "r")
+    t = Trajectory(p, attrs, arrays)
     if verify:
         t.verify()
     return t

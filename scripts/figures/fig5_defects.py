@@ -136,7 +136,7 @@ def main(argv=None):
     for row in summary:
         groups.setdefault((row["gamma"], np.sign(row["zeta"])), {}).setdefault(abs(row["zeta"]), []).append(row)
 
-    def curve(a, key, label_fmt, colour_by_gamma=True, keys=None):
+    def curve(a, key, label_fmt):
         for (g, sign), byz in sorted(groups.items()):
             zs = sorted(byz)
             ms = [common.mean_std([rw[key] for rw in byz[z]]) for z in zs]
