@@ -26,20 +26,25 @@ EPS = (1e-1, 1e-2, 1e-3, 1e-4, 1e-5)
 SLOT_BYTES = 8  # a float32 phi and an int32 cell id per held cell
 
 
-def occupancy(phi: np.ndarray, eps: float) -> np.ndarray:
-    """Cells with phi > eps at each site, from phi of shape (N, Ly, Lx)."""
-    return (phi > eps).sum(axis=0)
+def occupancy(phi: np.ndarray, eps: float, halo: bool = False) -> np.ndarray:
+    """Cells with |phi| > eps at each site, from phi of shape (N, Ly, Lx) on the periodic lattice; with ``halo``
+    also the cells above eps at one of the site's four neighbours: the slots a 5-point stencil reads."""
+    held = np.abs(phi) > eps
+    if halo:
+        held = held | np.roll(held, 1, -1) | np.roll(held, -1, -1) | np.roll(held, 1, -2) | np.roll(held, -1, -2)
+    return held.sum(axis=0)
 
 
 def measure(cells: int, t_relax: float, t_run: float, seed: int, device):
     """Seed ``cells`` at the paper's density, relax and run them; the simulation, the patches covering a site,
-    and the cells held per site at each of ``EPS``."""
+    and the cells held per site at each of ``EPS``, bare and with the stencil's halo."""
     L = paper_side(cells)
     sim = Simulation.seeded(cells, L, L, PAPER, seed=seed, device=device)
     sim.relax(t_relax)
     sim.step(round(t_run / sim.numerics.dt))
     phi = sim.cell_fields()
-    return sim, cells * sim.state.patch ** 2 / (L * L), {eps: occupancy(phi, eps) for eps in EPS}
+    held = {(eps, halo): occupancy(phi, eps, halo) for eps in EPS for halo in (False, True)}
+    return sim, cells * sim.state.patch ** 2 / (L * L), held
 
 
 def main(argv=None):
@@ -54,10 +59,10 @@ def main(argv=None):
     print(f"{args.cells} cells on {sim.state.Lx} x {sim.state.Ly}, P = {sim.state.patch}, t = {sim.time:g} after "
           f"{args.t_relax:g} of relaxation: "
           f"{cover:.2f} patches cover a site ({4 * cover:.1f} B of float32 phi)")
-    print(f"{'eps':>8} {'mean':>6} {'max':>4} {'>=3':>6} {'B/site':>7} {'patches/held':>13}")
-    for eps, n in held.items():
-        print(f"{eps:8.0e} {n.mean():6.2f} {n.max():4d} {(n >= 3).mean():6.3f} {SLOT_BYTES * n.mean():7.1f} "
-              f"{cover / n.mean():13.2f}")
+    print(f"{'eps':>8} {'form':>5} {'mean':>6} {'max':>4} {'>=3':>6} {'B/site':>7} {'patches/held':>13}")
+    for (eps, halo), n in held.items():
+        print(f"{eps:8.0e} {'halo' if halo else 'bare':>5} {n.mean():6.2f} {n.max():4d} {(n >= 3).mean():6.3f} "
+              f"{SLOT_BYTES * n.mean():7.1f} {cover / n.mean():13.2f}")
 
 
 if __name__ == "__main__":

@@ -21,5 +21,6 @@ def test_counts_cells_above_eps():
 
 def test_paper_density_scene():
     _, cover, held = site_occupancy.measure(23, t_relax=20.0, t_run=0.0, seed=1, device="cpu")
-    means = [held[eps].mean() for eps in site_occupancy.EPS]
+    means = [held[eps, False].mean() for eps in site_occupancy.EPS]
     assert means == sorted(means) and means[-1] < cover  # lower thresholds hold more, never every covering patch
+    assert all((held[eps, True] >= held[eps, False]).all() for eps in site_occupancy.EPS)  # the halo only adds
