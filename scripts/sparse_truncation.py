@@ -14,7 +14,7 @@ today's layout already makes: the patch's, measured the same way as that run aga
 T = 20). Beside each error, the slots a site then holds (``site_occupancy.occupancy``), 8 B each, against the
 patches' 4 B per covering patch.
 
-    python scripts/sparse_truncation.py                 # paper preset, 56 cells on 100 x 100, T = 20: CPU, ~3 min
+    python scripts/sparse_truncation.py                 # paper preset, 56 cells on 100 x 100, T = 20: CPU, ~1 min
 """
 
 from __future__ import annotations
