@@ -46,7 +46,7 @@ def truncate(phi: np.ndarray, eps: float, halo: bool) -> np.ndarray:
 
 def run(sc, start, T: float, dt: float, eps: float | None, halo: bool, device: str):
     """((patches, origins), theta, slots per site at t = T) of Heun float64 from ``start``, truncated after every
-    step unless ``eps`` is None."""
+    step unless ``eps`` is None (then no slots)."""
     phi0, origin0, theta0 = start
     model, numerics = from_mapping({**sc["params"], "dt": dt, "integrator": "heun", "patch": phi0.shape[1],
                                     "precision": "float64"})
@@ -57,7 +57,7 @@ def run(sc, start, T: float, dt: float, eps: float | None, halo: bool, device: s
             sim.state.phi.assign(truncate(sim.state.phi.numpy(), eps, halo))
             sim.stepper.invalidate()  # the lattice sums were of the untruncated state
     c = sim.checkpoint_arrays()
-    slots = site_occupancy.occupancy(sim.cell_fields(), eps or 0.0, halo)
+    slots = None if eps is None else site_occupancy.occupancy(sim.cell_fields(), eps, halo)
     return (c["phi"], c["origin"]), c["theta"], slots
 
 
