@@ -13,6 +13,7 @@ far.
     python scripts/l2_ceiling.py --from-log docs/results/h100-2026-12-14-session12/call1/ncu_curve.log \
         --fit-with docs/results/h100-2026-12-14-session12/call1/ncu_seeded.log --lattice-accesses 0.49 \
         --cells 14336 --patch 45 --copy-GBps 3004        # the L2's work fitted, and option (d)'s step
+    (add --fuse-forces: the step of a J = 0 scene whose force sum runs inside its rate kernel)
 
 Each kernel's row also has the bytes it requests from the L2 by a model (``requested_bytes``) and the rate they imply
 at its L2 throughput. Across blocks served in curve order and as seeded (session 12) that rate differs (5.6 and 3.6
@@ -56,13 +57,16 @@ SECTION_ROWS = {"Duration": "gpu__time_duration.sum", "L2 Cache Throughput": "lt
                 "L2 Hit Rate": "lts__t_sector_hit_rate.pct", "Memory Throughput": "dram_bytes_per_s"}
 
 
-def requested_bytes(cells: int, P: int, L: int, lattice_accesses: float = 1.0) -> list[float]:
+def requested_bytes(cells: int, P: int, L: int, lattice_accesses: float = 1.0, fused: bool = False) -> list[float]:
     """A model of the bytes each kernel of a Heun step (forces, predictor, forces, corrector) requests from the L2,
     float32, J != 0. Per patch node: a forces kernel reads phi and gathers the float4 sums, then reduces the float2
     velocity; a rate kernel walks the patch buffers its ``bench.patch_passes`` say (less the forces' read of its
     input) and reads back the new state it wrote to sum it, gathers the sums and the velocity and reduces the next
     state's sums. Per site, each rate kernel zeroes one set of lattice fields. ``lattice_accesses``: how often a
-    node's site is gathered and reduced (1 here; less if a block served several cells: ``cell_locality.py``)."""
+    node's site is gathered and reduced (1 here; less if a block served several cells: ``cell_locality.py``).
+    ``fused``: a scene with J = 0, where no omega needs every cell's force before a rate, so one kernel an
+    evaluation (predictor, corrector) sums its cell's force and then walks its patch again for the rate: the same
+    phi bytes, the sums gathered once and no velocity."""
     import bench
     from warpcell.stepper import step_updates
 
@@ -70,8 +74,12 @@ def requested_bytes(cells: int, P: int, L: int, lattice_accesses: float = 1.0) -
     forces = nodes * (4 + (16 + 8) * lattice_accesses)
     out = []
     for update in step_updates("heun", 0):
-        rate = nodes * (4 * (bench.patch_passes(update) - 1 + update.fills) + (16 + 8 + 16) * lattice_accesses)
-        out += [forces, rate + (16 + 4 + 8) * sites * update.fills]
+        phi = 4 * (bench.patch_passes(update) - 1 + update.fills)
+        clear = (16 + 4 + 8) * sites * update.fills
+        if fused:
+            out.append(nodes * (4 + phi + (16 + 16) * lattice_accesses) + clear)
+        else:
+            out += [forces, nodes * (phi + (16 + 8 + 16) * lattice_accesses) + clear]
     return out
 
 
@@ -209,6 +217,9 @@ def main(argv=None):
     ap.add_argument("--lattice-accesses", type=float, default=None,
                     help="with --fit-with: the step if each node's site were gathered and reduced this often "
                          "(cell_locality.py --group), at this run's DRAM bytes")
+    ap.add_argument("--fuse-forces", action="store_true",
+                    help="with --fit-with: the step of a J = 0 scene with each force fused into its rate kernel "
+                         "(requested_bytes' fused), at the DRAM bytes of this run's rate kernels alone")
     args = ap.parse_args(argv)
     import bench
 
@@ -243,8 +254,9 @@ def main(argv=None):
     model = requested_bytes(args.cells, P, L)
     c = ceiling(kernels, floor, copy_Bps, 2 * nodes)
     print(report(kernels, c, nodes, model))
-    if args.lattice_accesses is not None and not args.fit_with:
-        sys.exit("l2_ceiling: --lattice-accesses needs the fit: give --fit-with and another saved run of this scene")
+    if (args.lattice_accesses is not None or args.fuse_forces) and not args.fit_with:
+        sys.exit("l2_ceiling: --lattice-accesses and --fuse-forces need the fit: give --fit-with and another saved "
+                 "run of this scene")
     if args.fit_with:
         runs = [(kernels, model)] + [(read_saved(path), model) for path in args.fit_with]
         if any(len(k) != len(model) for k, _ in runs):
@@ -253,14 +265,16 @@ def main(argv=None):
         a, b, residual = fit_l2_work(runs)
         print(f"fit over {len(runs)} runs: the L2 works through requested bytes at {a / 1e12:.2f} TB/s and DRAM bytes "
               f"at {b / 1e12:.2f} TB/s (largest residual {100 * residual:.1f} % of a kernel's time at the L2's peak)")
-        if args.lattice_accesses is not None:
-            fewer = requested_bytes(args.cells, P, L, args.lattice_accesses)
-            t = sum(r / a + k["dram_bytes"] / b for r, k in zip(fewer, kernels))
-            print(f"lattice gathered and reduced {args.lattice_accesses:g} times per node: at the L2's peak "
+        u = 1.0 if args.lattice_accesses is None else args.lattice_accesses
+        if args.lattice_accesses is not None or args.fuse_forces:
+            fewer = requested_bytes(args.cells, P, L, u, args.fuse_forces)
+            dram = kernels[1::2] if args.fuse_forces else kernels  # a fused kernel moves at least its rate kernel's
+            t = sum(r / a + k["dram_bytes"] / b for r, k in zip(fewer, dram))
+            what = "; each force fused into its rate kernel (J = 0)" if args.fuse_forces else ""
+            print(f"lattice gathered and reduced {u:g} times per node{what}: at the L2's peak "
                   f"{1e6 * t:.1f} us = {100 * floor / t / copy_Bps:.1f} % of the roofline ({c['l2_step_s'] / t:.2f} x "
                   f"less L2 work); at this run's {100 * c['l2_step_s'] / c['step_s']:.0f} % of that peak "
                   f"{100 * floor / (t * c['step_s'] / c['l2_step_s']) / copy_Bps:.1f} %")
-
 
 if __name__ == "__main__":
     main()
