@@ -6,7 +6,7 @@ would change. Each step of the engine is followed by that truncation, in one of 
   - bare: a cell keeps the sites where |phi_i| > eps;
   - halo: it also keeps their four neighbours, the slots the 5-point stencil reads, so that a cell can grow into
     a site where it is below eps (without them, a site next to the last kept one gains dt * 2 gamma lambda * eps a
-    step, below eps, and is dropped again: the front can only advance once phi next to it is ~ eps / (2 gamma lambda dt)).
+    step, below eps, and is dropped again: the front advances only once phi beside it is ~ eps / (2 gamma lambda dt)).
 The error is max |phi - phi_full| (and the relative L2 norm, and max |theta - theta_full|) at t = T against the same
 run untruncated, float64 and Heun at the same dt, so it is the truncation's alone. The yardstick is the truncation
 today's layout already makes: the patch's, measured the same way as that run against one on patches wider by

@@ -98,7 +98,6 @@ def test_requested_bytes_scale_only_the_lattice_term_with_its_accesses():
     assert [n - 28 * L * L for n in none[1::2]] == pytest.approx([12 * cells * P * P, 16 * cells * P * P])
 
 
-
 def test_fused_forces_move_the_same_phi_bytes_and_drop_the_velocity_and_one_sums_gather():
     """J = 0 fusion (one kernel per evaluation): without the lattice it requests what the two kernels did together;
     with it, 32 B a node fewer: the forces' gather (16) and velocity reduction (8) and the rate's velocity gather."""
@@ -109,6 +108,7 @@ def test_fused_forces_move_the_same_phi_bytes_and_drop_the_velocity_and_one_sums
         assert len(fused) == 2
         pairs = [apart[0] + apart[1], apart[2] + apart[3]]
         assert fused == pytest.approx([p - 32 * u * nodes for p in pairs])
+
 
 def test_the_byte_model_implies_one_l2_throughput_for_every_kernel_of_session_12():
     """The model fits the counters: each kernel's modelled bytes over its time at the L2's measured share of peak
