@@ -25,8 +25,6 @@ import numpy as np
 
 import site_occupancy
 import speed_accuracy
-import warpcell
-from warpcell.parameters import from_mapping
 
 EPS = (1e-2, 1e-3, 1e-4, 1e-5)
 
@@ -47,10 +45,7 @@ def truncate(phi: np.ndarray, eps: float, halo: bool) -> np.ndarray:
 def run(sc, start, T: float, dt: float, eps: float | None, halo: bool, device: str):
     """((patches, origins), theta, slots per site at t = T) of Heun float64 from ``start``, truncated after every
     step unless ``eps`` is None (then no slots)."""
-    phi0, origin0, theta0 = start
-    model, numerics = from_mapping({**sc["params"], "dt": dt, "integrator": "heun", "patch": phi0.shape[1],
-                                    "precision": "float64"})
-    sim = warpcell.Simulation.from_patches(phi0, origin0, theta0, model, numerics, sc["L"], sc["L"], device=device)
+    sim, _ = speed_accuracy.simulation(sc, start, dt, device=device)  # Heun, 5-point, float64, the start's patch
     for _ in range(round(T / dt)):
         sim.step(1)
         if eps is not None:

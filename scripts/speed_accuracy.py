@@ -98,17 +98,24 @@ def restart(sim, phi, origin, theta):
     sim.stepper.invalidate()
 
 
-def run(sc, start, T, dt, integrator="heun", stencil="5pt", dtype="float64", patch=None, device="cpu", repeats=1):
-    """((patches, origins), theta, seconds per simulated time unit); the fastest of ``repeats`` timed runs."""
+def simulation(sc, start, dt, integrator="heun", stencil="5pt", dtype="float64", patch=None, device="cpu"):
+    """A Simulation of the scene from ``start`` with this method; its patches resized to ``patch`` (default the
+    start's). Returns it and the start as it was laid into it: (patches, origins, theta)."""
     phi0, origin0, theta0 = start
     P = patch or phi0.shape[1]
     phi0, origin0 = resized(phi0, origin0, P, sc["L"])
-    steps = round(T / dt)
-    assert abs(steps * dt - T) < 1e-9 * T, f"T = {T} is not a whole number of steps of {dt}"
     integrator, _, stages = integrator.partition("-")  # "rkl2-5": RKL2 with 5 stages
     model, numerics = from_mapping({**sc["params"], "dt": dt, "integrator": integrator, "stencil": stencil,
                                     "patch": P, "stages": int(stages or 5), "precision": dtype})
     sim = warpcell.Simulation.from_patches(phi0, origin0, theta0, model, numerics, sc["L"], sc["L"], device=device)
+    return sim, (phi0, origin0, theta0)
+
+
+def run(sc, start, T, dt, integrator="heun", stencil="5pt", dtype="float64", patch=None, device="cpu", repeats=1):
+    """((patches, origins), theta, seconds per simulated time unit); the fastest of ``repeats`` timed runs."""
+    steps = round(T / dt)
+    assert abs(steps * dt - T) < 1e-9 * T, f"T = {T} is not a whole number of steps of {dt}"
+    sim, (phi0, origin0, theta0) = simulation(sc, start, dt, integrator, stencil, dtype, patch, device)
     # compile (module load) outside the timing, and on a GPU record the CUDA graphs too (a short run on a GPU
     # otherwise times mostly its graph captures): a throw-away run (one step on the CPU), then the same start again
     sim.step(steps if sim.device.is_cuda else 1)
