@@ -254,7 +254,8 @@ def main(argv=None):
     model = requested_bytes(args.cells, P, L)
     c = ceiling(kernels, floor, copy_Bps, 2 * nodes)
     print(report(kernels, c, nodes, model))
-    if (args.lattice_accesses is not None or args.fuse_forces) and not args.fit_with:
+    what_if = args.lattice_accesses is not None or args.fuse_forces  # a data flow not built, by the fit
+    if what_if and not args.fit_with:
         sys.exit("l2_ceiling: --lattice-accesses and --fuse-forces need the fit: give --fit-with and another saved "
                  "run of this scene")
     if args.fit_with:
@@ -265,8 +266,8 @@ def main(argv=None):
         a, b, residual = fit_l2_work(runs)
         print(f"fit over {len(runs)} runs: the L2 works through requested bytes at {a / 1e12:.2f} TB/s and DRAM bytes "
               f"at {b / 1e12:.2f} TB/s (largest residual {100 * residual:.1f} % of a kernel's time at the L2's peak)")
-        u = 1.0 if args.lattice_accesses is None else args.lattice_accesses
-        if args.lattice_accesses is not None or args.fuse_forces:
+        if what_if:
+            u = 1.0 if args.lattice_accesses is None else args.lattice_accesses
             fewer = requested_bytes(args.cells, P, L, u, args.fuse_forces)
             dram = kernels[1::2] if args.fuse_forces else kernels  # a fused kernel moves at least its rate kernel's
             t = sum(r / a + k["dram_bytes"] / b for r, k in zip(fewer, dram))
@@ -275,6 +276,7 @@ def main(argv=None):
                   f"{1e6 * t:.1f} us = {100 * floor / t / copy_Bps:.1f} % of the roofline ({c['l2_step_s'] / t:.2f} x "
                   f"less L2 work); at this run's {100 * c['l2_step_s'] / c['step_s']:.0f} % of that peak "
                   f"{100 * floor / (t * c['step_s'] / c['l2_step_s']) / copy_Bps:.1f} %")
+
 
 if __name__ == "__main__":
     main()

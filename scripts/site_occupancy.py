@@ -1,7 +1,7 @@
 """How many cells a lattice site holds, against how many patches cover it: the bound on a per-site sparse layout.
 
 Issue 7's third option for the roofline (after restating the target, (a), and the site-by-site data flow of
-``scripts/gather_probe.py``, (b)) would store, per site, only the cells whose phi there exceeds a threshold eps (a
+``scripts/gather_probe.py``, (b)) would store, per site, only the cells whose |phi| there exceeds a threshold eps (a
 short list of (cell, phi) pairs, as multi-phase-field codes with "active parameter tracking" do), instead of
 every cell's P x P patch. Its bytes per site scale with the cells held above eps, the patches' with the cells whose
 patch covers the site (N P^2 / L^2, 13.45 at the paper's density and P = 49). This script seeds a scene at the
@@ -10,7 +10,8 @@ paper's density, relaxes it, runs it, and counts the first from the cells' field
     python scripts/site_occupancy.py --cells 89 --t-run 1000     # a 126 x 126 lattice, the CPU, about 75 s
 
 A count, not a timing: it says how much a sparse layout could save at most, before the cost of finding a
-neighbour's slot by its cell's id and the truncation error of dropping phi < eps (MODEL.md has no such truncation).
+neighbour's slot by its cell's id. The truncation error of dropping |phi| <= eps (MODEL.md has no such truncation) is
+``scripts/sparse_truncation.py``'s.
 """
 
 from __future__ import annotations
