@@ -13,7 +13,8 @@ far.
     python scripts/l2_ceiling.py --from-log docs/results/h100-2026-12-14-session12/call1/ncu_curve.log \
         --fit-with docs/results/h100-2026-12-14-session12/call1/ncu_seeded.log --lattice-accesses 0.49 \
         --cells 14336 --patch 45 --copy-GBps 3004        # the L2's work fitted, and option (d)'s step
-    (add --fuse-forces: the step of a J = 0 scene whose force sum runs inside its rate kernel)
+    (add --fuse-forces: the step of a J = 0 scene whose force sum runs inside its rate kernel; --rate-sums-bytes 8
+    or 4: the step if the rate kernels pulled that many bytes of the sums a node, docs/results/session29's layouts)
 
 Each kernel's row also has the bytes it requests from the L2 by a model (``requested_bytes``) and the rate they imply
 at its L2 throughput. Across blocks served in curve order and as seeded (session 12) that rate differs (5.6 and 3.6
@@ -57,7 +58,8 @@ SECTION_ROWS = {"Duration": "gpu__time_duration.sum", "L2 Cache Throughput": "lt
                 "L2 Hit Rate": "lts__t_sector_hit_rate.pct", "Memory Throughput": "dram_bytes_per_s"}
 
 
-def requested_bytes(cells: int, P: int, L: int, lattice_accesses: float = 1.0, fused: bool = False) -> list[float]:
+def requested_bytes(cells: int, P: int, L: int, lattice_accesses: float = 1.0, fused: bool = False,
+                    rate_sums: int = 16) -> list[float]:
     """A model of the bytes each kernel of a Heun step (forces, predictor, forces, corrector) requests from the L2,
     float32, J != 0. Per patch node: a forces kernel reads phi and gathers the float4 sums, then reduces the float2
     velocity; a rate kernel walks the patch buffers its ``bench.patch_passes`` say (less the forces' read of its
@@ -66,7 +68,9 @@ def requested_bytes(cells: int, P: int, L: int, lattice_accesses: float = 1.0, f
     node's site is gathered and reduced (1 here; less if a block served several cells: ``cell_locality.py``).
     ``fused``: a scene with J = 0, where no omega needs every cell's force before a rate, so one kernel an
     evaluation (predictor, corrector) sums its cell's force and then walks its patch again for the rate: the same
-    phi bytes, the sums gathered once and no velocity."""
+    phi bytes, the sums gathered once and no velocity. ``rate_sums``: the sector bytes a rate kernel pulls for the one
+    sum (sum phi^2) it reads, 16 from one 4-vector a site (the engine), 8 from planes of pairs, 4 from scalar planes
+    (``docs/results/session29``)."""
     import bench
     from warpcell.stepper import step_updates
 
@@ -79,7 +83,7 @@ def requested_bytes(cells: int, P: int, L: int, lattice_accesses: float = 1.0, f
         if fused:
             out.append(nodes * (4 + phi + (16 + 16) * lattice_accesses) + clear)
         else:
-            out += [forces, nodes * (phi + (16 + 8 + 16) * lattice_accesses) + clear]
+            out += [forces, nodes * (phi + (rate_sums + 8 + 16) * lattice_accesses) + clear]
     return out
 
 
@@ -217,6 +221,9 @@ def main(argv=None):
     ap.add_argument("--lattice-accesses", type=float, default=None,
                     help="with --fit-with: the step if each node's site were gathered and reduced this often "
                          "(cell_locality.py --group), at this run's DRAM bytes")
+    ap.add_argument("--rate-sums-bytes", type=int, default=None, choices=(16, 8, 4),
+                    help="with --fit-with: the step if each rate kernel pulled this many sector bytes of the sums a "
+                         "node (requested_bytes' rate_sums), at this run's DRAM bytes")
     ap.add_argument("--fuse-forces", action="store_true",
                     help="with --fit-with: the step of a J = 0 scene with each force fused into its rate kernel "
                          "(requested_bytes' fused), at the DRAM bytes of this run's rate kernels alone")
@@ -254,10 +261,10 @@ def main(argv=None):
     model = requested_bytes(args.cells, P, L)
     c = ceiling(kernels, floor, copy_Bps, 2 * nodes)
     print(report(kernels, c, nodes, model))
-    what_if = args.lattice_accesses is not None or args.fuse_forces  # a data flow not built, by the fit
+    what_if = args.lattice_accesses is not None or args.fuse_forces or args.rate_sums_bytes  # not built, by the fit
     if what_if and not args.fit_with:
-        sys.exit("l2_ceiling: --lattice-accesses and --fuse-forces need the fit: give --fit-with and another saved "
-                 "run of this scene")
+        sys.exit("l2_ceiling: --lattice-accesses, --fuse-forces and --rate-sums-bytes need the fit: give --fit-with "
+                 "and another saved run of this scene")
     if args.fit_with:
         runs = [(kernels, model)] + [(read_saved(path), model) for path in args.fit_with]
         if any(len(k) != len(model) for k, _ in runs):
@@ -268,10 +275,12 @@ def main(argv=None):
               f"at {b / 1e12:.2f} TB/s (largest residual {100 * residual:.1f} % of a kernel's time at the L2's peak)")
         if what_if:
             u = 1.0 if args.lattice_accesses is None else args.lattice_accesses
-            fewer = requested_bytes(args.cells, P, L, u, args.fuse_forces)
+            fewer = requested_bytes(args.cells, P, L, u, args.fuse_forces, args.rate_sums_bytes or 16)
             dram = kernels[1::2] if args.fuse_forces else kernels  # a fused kernel moves at least its rate kernel's
             t = sum(r / a + k["dram_bytes"] / b for r, k in zip(fewer, dram))
             what = "; each force fused into its rate kernel (J = 0)" if args.fuse_forces else ""
+            if args.rate_sums_bytes:
+                what += f"; {args.rate_sums_bytes} B of the sums a rate kernel's node"
             print(f"lattice gathered and reduced {u:g} times per node{what}: at the L2's peak "
                   f"{1e6 * t:.1f} us = {100 * floor / t / copy_Bps:.1f} % of the roofline ({c['l2_step_s'] / t:.2f} x "
                   f"less L2 work); at this run's {100 * c['l2_step_s'] / c['step_s']:.0f} % of that peak "

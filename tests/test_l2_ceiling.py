@@ -98,6 +98,18 @@ def test_requested_bytes_scale_only_the_lattice_term_with_its_accesses():
     assert [n - 28 * L * L for n in none[1::2]] == pytest.approx([12 * cells * P * P, 16 * cells * P * P])
 
 
+def test_the_rate_kernels_sums_bytes_change_only_their_rows():
+    """The sums' layouts of docs/results/session29: a rate kernel's sums gather pulls 8 or 4 B a node instead of 16;
+    the forces, which read all four sums, stay."""
+    cells, P, L = 100, 41, 160
+    nodes = cells * P * P
+    vector = l2_ceiling.requested_bytes(cells, P, L)
+    for b in (8, 4):
+        planes = l2_ceiling.requested_bytes(cells, P, L, rate_sums=b)
+        assert planes[::2] == vector[::2]
+        assert planes[1::2] == pytest.approx([v - (16 - b) * nodes for v in vector[1::2]])
+
+
 def test_fused_forces_move_the_same_phi_bytes_and_drop_the_velocity_and_one_sums_gather():
     """J = 0 fusion (one kernel per evaluation): without the lattice it requests what the two kernels did together;
     with it, 32 B a node fewer: the forces' gather (16) and velocity reduction (8) and the rate's velocity gather."""
