@@ -280,7 +280,7 @@ def main(argv=None):
             t = sum(r / a + k["dram_bytes"] / b for r, k in zip(fewer, dram))
             what = "; each force fused into its rate kernel (J = 0)" if args.fuse_forces else ""
             if args.rate_sums_bytes:
-                what += f"; {args.rate_sums_bytes} B of the sums a rate kernel's node"
+                what += f"; a rate kernel pulling {args.rate_sums_bytes} B of the sums a node"
             print(f"lattice gathered and reduced {u:g} times per node{what}: at the L2's peak "
                   f"{1e6 * t:.1f} us = {100 * floor / t / copy_Bps:.1f} % of the roofline ({c['l2_step_s'] / t:.2f} x "
                   f"less L2 work); at this run's {100 * c['l2_step_s'] / c['step_s']:.0f} % of that peak "

@@ -1,15 +1,22 @@
 #!/usr/bin/env bash
-# Session 29's GPU call, after scripts/stage_site.sh's first staging call, run in .gpu/ab (docs/results/session29/
-# trees.sh): the most wanted first, each step only while the 600 s of a call leave room for it.
+# Session 29's GPU call: the most wanted first, each step only while the 600 s of a call leave room for it.
 #  1. main's whole CUDA test set (scripts/gpu_common.sh; last run in session 22),
-#  2. the A/B of the float tissue sums' layouts (call-ab.sh's first step: main, sums-split, sums-scalar),
+#  2. the A/B of the float tissue sums' layouts, steps/s alternating round by round: main (one 4-vector a site),
+#     sums-split (two planes of pairs), sums-scalar (four scalar planes),
 #  3. deterministic mode's kill -9 + resume of the paper scene on CUDA, bit for bit (session 26's fixed point),
 #  4. Nsight Compute's L2 sectors by operation at 14 336 cells, main then sums-split,
 #  5. sums-split's CUDA tests of the kernels it changes.
 # BUDGET (default 575): the seconds this script may take, less what the call spent before it.
+# Here: bash docs/results/session29/trees.sh (builds .gpu/ab). Device call 1, carry [".gpu/s1"]:
+#   mkdir -p /tmp/stage && cp .gpu/s1/* /tmp/stage/
+# call 2 at once (the machine goes back 30 s after a call), carry [".gpu/s2", ".gpu/ab"]:
+#   cp .gpu/s2/* /tmp/stage/ && (cd /tmp/stage && cat site.part.0* > site.tar.xz && sha256sum -c site.sha256 &&
+#   mkdir -p /tmp/site && python3 -c "import tarfile; tarfile.open('site.tar.xz').extractall('/tmp/site')") &&
+#   cd .gpu/ab && BUDGET=545 bash call.sh
 set -uo pipefail
 export PYTHONUNBUFFERED=1
-left() { [ $((${1} + SECONDS)) -lt ${BUDGET:-575} ]; }
+BUDGET=${BUDGET:-575}
+left() { [ $((${1} + SECONDS)) -lt $BUDGET ]; }
 nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv | tee "$OUT/gpu.txt"
 for t in main sums-split sums-scalar; do rm -rf "/tmp/ab/$t" && mkdir -p /tmp/ab && cp -r "$t" /tmp/ab/ \
   && cp -r "/tmp/ab/$t/kernels" "/tmp/ab/$t/warpcell/kernels"; done
@@ -18,7 +25,7 @@ in_tree main python3 -c "import warp; print('warp', warp.__version__)" | tee -a 
 . main/scripts/gpu_common.sh
 in_tree main env WARPCELL_TEST_DEVICE=cuda timeout 190 python3 -m pytest -q -p no:cacheprovider $CUDA_TESTS 2>&1 \
   | tail -25 | tee "$OUT/cuda_tests_main.log"
-left 240 && CELLS="896 14336" STEPS=2000 ROUNDS=2 timeout $((575 - SECONDS > 280 ? 280 : 575 - SECONDS)) \
+left 240 && CELLS="896 14336" STEPS=2000 ROUNDS=2 timeout $((BUDGET - SECONDS > 280 ? 280 : BUDGET - SECONDS)) \
   bash main/scripts/gpu_ab.sh main sums-split sums-scalar
 left 90 && in_tree main timeout 90 python3 scripts/restart_identity.py --scene paper --t-run 100 --device cuda \
   --deterministic 2>&1 | grep -v "^Module\|^Warp " | tee "$OUT/restart_identity_deterministic.log"
@@ -26,7 +33,7 @@ for t in main sums-split; do
   left 80 && in_tree $t timeout 80 python3 scripts/l2_ceiling.py --cells 14336 --csv "$OUT/ncu_14336_$t.csv" 2>&1 \
     | grep -v "^Module\|^Warp " | tee "$OUT/l2_14336_$t.log"
 done
-left 150 && in_tree sums-split env WARPCELL_TEST_DEVICE=cuda timeout $((${BUDGET:-575} - SECONDS)) python3 -m pytest -q \
+left 150 && in_tree sums-split env WARPCELL_TEST_DEVICE=cuda timeout $((BUDGET - SECONDS)) python3 -m pytest -q \
   -p no:cacheprovider tests/test_reference.py tests/test_fused_sums.py tests/test_determinism.py 2>&1 | tail -15 \
   | tee "$OUT/cuda_tests_sums-split.log"
 echo "call done at $SECONDS s"

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The trees of call-ab.sh, from main's HEAD and the two patches beside this script (run in the repository root).
+# The trees of call.sh, from main's HEAD and the two patches beside this script (run in the repository root).
 set -euo pipefail
 here=docs/results/session29
 rm -rf .gpu/ab && mkdir -p .gpu/ab/main
