@@ -32,7 +32,7 @@ for round in $(seq "${ROUNDS:-2}"); do
     echo "== $name round $round"
     bench "$name" --cells ${CELLS:-896 14336} --steps "${STEPS:-2000}" $BENCH_ARGS
   done
-done 2>&1 | grep -v "^Warp\|^Module" | tee "$OUT/ab.log"
+done 2>&1 | grep --line-buffered -v "^Warp\|^Module" | tee "$OUT/ab.log"
 [ -z "$PROFILE" ] || for name in "${names[@]}"; do
   echo "== $name"; bench "$name" --cells ${CELLS:-896 14336} --steps 500 --profile $BENCH_ARGS
-done 2>&1 | grep -v "^Warp\|^Module" | tee "$OUT/profile.log"
+done 2>&1 | grep --line-buffered -v "^Warp\|^Module" | tee "$OUT/profile.log"

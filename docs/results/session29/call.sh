@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# Session 29's GPU call: the most wanted first, each step only while the 600 s of a call leave room for it.
-#  1. main's whole CUDA test set (scripts/gpu_common.sh; last run in session 22),
+# Session 29's GPU call: the most wanted first, each later step only while the 600 s of a call leave room for it.
+#  1. main's whole CUDA test set (scripts/gpu_common.sh; last run in session 22) and
 #  2. the A/B of the float tissue sums' layouts, steps/s alternating round by round: main (one 4-vector a site),
-#     sums-split (two planes of pairs), sums-scalar (four scalar planes),
+#     sums-split (two planes of pairs), sums-scalar (four scalar planes); both by scripts/gpu_ab.sh, which also
+#     lays the trees out in /tmp/ab for the steps after it,
 #  3. deterministic mode's kill -9 + resume of the paper scene on CUDA, bit for bit (session 26's fixed point),
 #  4. Nsight Compute's L2 sectors by operation at 14 336 cells, main then sums-split,
 #  5. sums-split's CUDA tests of the kernels it changes.
@@ -17,15 +18,8 @@ set -uo pipefail
 export PYTHONUNBUFFERED=1
 BUDGET=${BUDGET:-575}
 left() { [ $((${1} + SECONDS)) -lt $BUDGET ]; }
-nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv | tee "$OUT/gpu.txt"
-for t in main sums-split sums-scalar; do rm -rf "/tmp/ab/$t" && mkdir -p /tmp/ab && cp -r "$t" /tmp/ab/ \
-  && cp -r "/tmp/ab/$t/kernels" "/tmp/ab/$t/warpcell/kernels"; done
 in_tree() { local t=$1; shift; (cd "/tmp/ab/$t" && PYTHONPATH="/tmp/site:/tmp/ab/$t" "$@"); }
-in_tree main python3 -c "import warp; print('warp', warp.__version__)" | tee -a "$OUT/gpu.txt"
-. main/scripts/gpu_common.sh
-in_tree main env WARPCELL_TEST_DEVICE=cuda timeout 190 python3 -m pytest -q -p no:cacheprovider $CUDA_TESTS 2>&1 \
-  | tail -25 | tee "$OUT/cuda_tests_main.log"
-left 240 && CELLS="896 14336" STEPS=2000 ROUNDS=2 timeout $((BUDGET - SECONDS > 280 ? 280 : BUDGET - SECONDS)) \
+TESTS=main CELLS="896 14336" STEPS=2000 ROUNDS=2 timeout $((BUDGET - 100)) \
   bash main/scripts/gpu_ab.sh main sums-split sums-scalar
 left 90 && in_tree main timeout 90 python3 scripts/restart_identity.py --scene paper --t-run 100 --device cuda \
   --deterministic 2>&1 | grep -v "^Module\|^Warp " | tee "$OUT/restart_identity_deterministic.log"
