@@ -14,6 +14,8 @@
 #   cp .gpu/s2/* /tmp/stage/ && (cd /tmp/stage && cat site.part.0* > site.tar.xz && sha256sum -c site.sha256 &&
 #   mkdir -p /tmp/site && python3 -c "import tarfile; tarfile.open('site.tar.xz').extractall('/tmp/site')") &&
 #   cd .gpu/ab && BUDGET=545 bash call.sh
+# With less than ~600 s of device time for call 2, end it instead with main's CUDA tests and one round of the A/B
+# (session 30):  cd .gpu/ab && TESTS=main CELLS=14336 ROUNDS=1 timeout T bash main/scripts/gpu_ab.sh main sums-split
 set -uo pipefail
 export PYTHONUNBUFFERED=1
 BUDGET=${BUDGET:-575}
