@@ -16,6 +16,9 @@
 #   cd .gpu/ab && BUDGET=545 bash call.sh
 # With less than ~600 s of device time for call 2, end it instead with main's CUDA tests and one round of the A/B
 # (session 30):  cd .gpu/ab && TESTS=main CELLS=14336 ROUNDS=1 timeout T bash main/scripts/gpu_ab.sh main sums-split
+# With less than ~300 s, main's CUDA tests of the reductions alone (session 31):
+#   cd .gpu/ab && TESTS=main ROUNDS=0 CUDA_TESTS="tests/test_determinism.py tests/test_fused_sums.py tests/test_reference.py" \
+#   timeout 250 bash main/scripts/gpu_ab.sh main
 set -uo pipefail
 export PYTHONUNBUFFERED=1
 BUDGET=${BUDGET:-575}
