@@ -4,10 +4,12 @@
 mean +- std over replicas) against zeta, gamma = 0.05. (b) critical activity zeta_c against K
 (J fixed) and against J (K fixed). zeta_c is measured from the linear growth rate: for each
 (K, J) and each extensile zeta, sigma = d ln b / dt fitted over the samples with t >= 0.3 t_run
-and no defect yet; zeta_c is the zero of the straight line sigma(zeta). (The paper instead reads
-the onset of b, s >= 100 after 10 000 steps at width 24; that needs the paper size.) Dashed
-lines: zeta_c proportional to K and to 1/J through the middle point (linear stability,
-MODEL.md §8: zeta_c = (l/lambda) xi K / (3 R J)).
+and no defect yet; zeta_c is the zero of the straight line sigma(zeta). sigma is linear in zeta
+only near the threshold, so each (K, J) is run at the same multiples of its linear-stability
+estimate (MODEL.md §8 with l = lambda: xi K / (3 R J)), a few of them below and above the zero.
+(The paper instead reads the onset of b, s >= 100 after 10 000 steps at width 24; that needs
+the paper size.) Dashed lines: zeta_c proportional to K and to 1/J through the middle point;
+dotted: the linear-stability estimate.
 
     PYTHONPATH=. python scripts/figures/fig4_activity_threshold.py --size small --out docs/figures
 """
@@ -24,16 +26,23 @@ import common  # noqa: E402
 
 from warpcell import analysis as wa  # noqa: E402
 
+# zeta_c_multiples: the zetas of panel (b), as multiples of each (K, J)'s zeta_c_linear; t_c: their run length
 OVERRIDES = {
     "tiny": dict(t_run=20.0, sample_every=5.0, zetas=[0.01, -0.01], Ks=[2e-5], Js=[4e-3],
-                 zetas_c=[0.01, 0.02], t_c=20.0),
+                 zeta_c_multiples=[50.0, 100.0], t_c=20.0),
     "small": dict(t_run=300.0, sample_every=10.0, zetas=[0.0025, 0.005, 0.01, 0.02, -0.0025, -0.005, -0.01, -0.02],
-                  Ks=[2e-5, 1e-4, 4e-4], Js=[2e-3, 4e-3, 8e-3], zetas_c=[0.005, 0.01, 0.02], t_c=200.0),
+                  Ks=[2e-5, 1e-4, 4e-4], Js=[2e-3, 4e-3, 8e-3], zeta_c_multiples=[1.0, 2.0, 4.0, 8.0], t_c=1500.0),
     "paper": dict(t_run=10000.0, sample_every=50.0,
                   zetas=[3e-4, 1e-3, 3e-3, 1e-2, 3e-2, 8e-2, -3e-4, -1e-3, -3e-3, -1e-2, -3e-2, -8e-2],
-                  Ks=[1e-5, 2e-5, 4e-5, 8e-5], Js=[2e-3, 4e-3, 8e-3, 1.6e-2], zetas_c=[2.5e-4, 5e-4, 1e-3, 2e-3, 4e-3],
+                  Ks=[1e-5, 2e-5, 4e-5, 8e-5], Js=[2e-3, 4e-3, 8e-3, 1.6e-2], zeta_c_multiples=[1.0, 2.0, 4.0, 8.0],
                   t_c=2000.0),
 }
+
+
+def zeta_c_linear(K: float, J: float) -> float:
+    """The linear-stability threshold xi K / (3 R J) of MODEL.md §8, with l = lambda."""
+    m = common.BASE_MODEL
+    return m["xi"] * K / (3.0 * m["R"] * J)
 
 
 def sample(sim, fields, cells, cfg):
@@ -77,7 +86,8 @@ def main(argv=None):
     pairs = [(k, J0) for k in s["Ks"]] + [(K0, j) for j in Js if not np.isclose(j, J0) or K0 not in s["Ks"]]
     s_c = dict(s, t_run=s["t_c"])
     runs_c = [common.make_config(s_c, r, zeta=z, gamma=0.05, K=k, J=j)
-              for (k, j) in pairs for z in s["zetas_c"] for r in range(s["replicas"])]
+              for (k, j) in pairs for z in (f * zeta_c_linear(k, j) for f in s["zeta_c_multiples"])
+              for r in range(s["replicas"])]
     res = common.run_sweep(runs_a + runs_c, sample, s["jobs"])
     res_a, res_c = res[:len(runs_a)], res[len(runs_a):]
 
@@ -130,7 +140,7 @@ def main(argv=None):
             xx = np.geomspace(x.min(), x.max(), 20)
             ax[0, panel].plot(xx, y[i] * (xx / x[i]) ** (1 if var == "K" else -1), "k--",
                               label="zeta_c ~ K" if var == "K" else "zeta_c ~ 1/J")
-        theory = [(k if var == "K" else K0) / (3 * 8 * (J0 if var == "K" else k)) for k in x]
+        theory = [zeta_c_linear(v, J0) if var == "K" else zeta_c_linear(K0, v) for v in x]
         ax[0, panel].plot(x, theory, "g:", label="xi K/(3RJ) (l = lambda)")
         ax[0, panel].set_xscale("log")
         ax[0, panel].set_yscale("log")
