@@ -90,3 +90,52 @@ def test_a_figure_run_has_the_patch_its_settings_give():
     tiny = common.settings(common.parser("x").parse_args(["--size", "tiny", "--t-relax", "1"]))
     auto = common.build(common.make_config(tiny, 0))
     assert auto.state.patch == 41  # 2 ceil(R + 3 lambda) + 1 for R = 8, lambda = 4
+
+
+def test_lattice_option_keeps_the_size_s_packing():
+    import common
+
+    for size, L in (("small", 128), ("paper", 800), ("tiny", 96)):
+        base = common.settings(common.parser("x").parse_args(["--size", size]))
+        s = common.settings(common.parser("x").parse_args(["--size", size, "--lattice", str(L)]))
+        assert s["L"] == L and s["N"] == round(base["N"] * (L / base["L"]) ** 2)
+        assert s["N"] / L**2 == pytest.approx(base["N"] / base["L"] ** 2, rel=0.02)
+        assert {k: v for k, v in s.items() if k not in ("L", "N")} == {k: v for k, v in base.items()
+                                                                        if k not in ("L", "N")}
+    with pytest.raises(SystemExit, match="--lattice 20 is below 4R"):
+        common.settings(common.parser("x").parse_args(["--lattice", "20"]))
+
+
+def test_fig4_runs_only_the_panels_and_points_it_is_given(tmp_path, monkeypatch):
+    import common
+
+    mod = _load("fig4_activity_threshold")
+    seen = []
+
+    def no_runs(configs, sampler, jobs=1, log=print):
+        """b grows as exp(100 (zeta - 2 zeta_lin) t): the growth-rate zero must come out at 2 x the estimate."""
+        seen.extend(configs)
+        out = []
+        for c in configs:
+            m = c["model"]
+            sigma = 100.0 * (m["zeta"] - 2.0 * mod.zeta_c_linear(m["K"], m["J"]))
+            t = [0.0, 5.0, 10.0, 15.0, 20.0]
+            out.append(dict(cfg=c, t=t, samples=[dict(b=math.exp(sigma * x), s=1.0, n_defects=0) for x in t],
+                            status="ok"))
+        return out
+
+    monkeypatch.setattr(common, "run_sweep", no_runs)
+    mod.main(["--size", "tiny", "--lattice", "64", "--panels", "b", "--Ks", "2e-5,4e-4", "--Js", "4e-3",
+              "--multiples", "1,3", "--out", str(tmp_path)])
+    got = sorted((c["model"]["K"], round(c["model"]["zeta"] / mod.zeta_c_linear(c["model"]["K"], 4e-3), 6))
+                 for c in seen)
+    assert got == [(2e-5, 1.0), (2e-5, 3.0), (4e-4, 1.0), (4e-4, 3.0)]
+    assert all(c["L"] == 64 and c["N"] == round(12 * (64 / 48) ** 2) and c["model"]["J"] == 4e-3 for c in seen)
+    fits = {float(r["K"]): float(r["zeta_c"]) for r in common.read_csv(tmp_path / "fig4_activity_threshold.csv")
+            if r["panel"] == "b_zeta_c"}
+    assert fits == pytest.approx({k: 2.0 * mod.zeta_c_linear(k, 4e-3) for k in (2e-5, 4e-4)}, rel=1e-6)
+    seen.clear()
+    mod.main(["--size", "tiny", "--panels", "a", "--out", str(tmp_path)])
+    assert seen and all(c["model"]["K"] == 2e-5 and abs(c["model"]["zeta"]) == 0.01 for c in seen)
+    with pytest.raises(SystemExit):
+        mod.main(["--size", "tiny", "--multiples", "1,two", "--out", str(tmp_path)])

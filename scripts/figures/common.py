@@ -74,6 +74,9 @@ def parser(description: str) -> argparse.ArgumentParser:
     p.add_argument("--mu", type=float, default=10.0, help="area stiffness mu (default 10; the presets use 3)")
     p.add_argument("--jobs", type=int, default=1, help="runs in parallel (processes); 1 = in this process")
     p.add_argument("--seed", type=int, default=1, help="seed of replica 0 (replica r uses seed + r)")
+    p.add_argument("--lattice", type=int, default=None,
+                   help="lattice side L (default by size); the cell count follows at the size's packing, "
+                        "so a box-size check changes nothing else")
     return p
 
 
@@ -86,6 +89,12 @@ def settings(args, overrides: dict | None = None) -> dict:
         v = getattr(args, attr)
         if v is not None:
             s[key] = v
+    if args.lattice is not None:
+        if args.lattice < 4 * BASE_MODEL["R"]:
+            raise SystemExit(f"error: --lattice {args.lattice} is below 4R = {4 * BASE_MODEL['R']:g} nodes; "
+                             "use a lattice that holds a few cells")
+        s["N"] = round(s["N"] * (args.lattice / s["L"]) ** 2)
+        s["L"] = args.lattice
     s.update(mu=args.mu, size=args.size, device=args.device, j_factor=args.j_factor, seed=args.seed, jobs=args.jobs,
              out=args.out)
     return s

@@ -12,10 +12,15 @@ the paper size.) Dashed lines: zeta_c proportional to K and to 1/J through the m
 dotted: the linear-stability estimate.
 
     PYTHONPATH=. python scripts/figures/fig4_activity_threshold.py --size small --out docs/figures
+
+--panels, --Ks, --Js and --multiples pick a subset, e.g. the box-size check of docs/FIGURES.md:
+
+    ... --size small --lattice 128 --panels b --Ks 2e-5,4e-4 --Js 4e-3
 """
 
 from __future__ import annotations
 
+import argparse
 import sys
 from pathlib import Path
 
@@ -75,19 +80,39 @@ def zeta_c_of(points):
     return float(-c / a) if a > 0 else np.nan
 
 
+def floats(text: str) -> list[float]:
+    """A comma-separated list of numbers, for the sweep options."""
+    try:
+        return [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of numbers, e.g. 1,2,4") from None
+
+
 def main(argv=None):
-    args = common.parser(__doc__.splitlines()[0]).parse_args(argv)
+    p = common.parser(__doc__.splitlines()[0])
+    p.add_argument("--panels", choices=["ab", "a", "b"], default="ab", help="which panels' runs to make (default ab)")
+    p.add_argument("--Ks", type=floats, default=None,
+                   help="panel (b)'s K values, at J = 4e-3 x j-factor (default by size)")
+    p.add_argument("--Js", type=floats, default=None,
+                   help="panel (b)'s J values before j-factor, at K = 2e-5 (default by size)")
+    p.add_argument("--multiples", type=floats, default=None,
+                   help="panel (b)'s zetas as multiples of each (K, J)'s xi K/(3RJ) (default by size)")
+    args = p.parse_args(argv)
     s = common.settings(args, OVERRIDES)
+    for key, v in (("Ks", args.Ks), ("Js", args.Js), ("zeta_c_multiples", args.multiples)):
+        if v is not None:
+            s[key] = v
     out = common.outdir(s)
     print(common.describe(s))
     K0, J0 = common.BASE_MODEL["K"], common.J_PAPER * s["j_factor"]
-    runs_a = [common.make_config(s, r, zeta=z, gamma=0.05) for z in s["zetas"] for r in range(s["replicas"])]
+    runs_a = [common.make_config(s, r, zeta=z, gamma=0.05) for z in s["zetas"] for r in range(s["replicas"])
+              if "a" in args.panels]
     Js = [j * s["j_factor"] for j in s["Js"]]
     pairs = [(k, J0) for k in s["Ks"]] + [(K0, j) for j in Js if not np.isclose(j, J0) or K0 not in s["Ks"]]
     s_c = dict(s, t_run=s["t_c"])
     runs_c = [common.make_config(s_c, r, zeta=z, gamma=0.05, K=k, J=j)
               for (k, j) in pairs for z in (f * zeta_c_linear(k, j) for f in s["zeta_c_multiples"])
-              for r in range(s["replicas"])]
+              for r in range(s["replicas"]) if "b" in args.panels]
     res = common.run_sweep(runs_a + runs_c, sample, s["jobs"])
     res_a, res_c = res[:len(runs_a)], res[len(runs_a):]
 
@@ -117,20 +142,28 @@ def main(argv=None):
     common.write_csv(out / "fig4_activity_threshold.csv", rows, common.describe(s))
 
     fig, ax = common.figure(1, 3)
-    for sign, ls in ((+1, "-"), (-1, ":")):
-        zs = sorted([z for z in per_zeta if np.sign(z) == sign], key=abs)
-        for idx, (lab, c) in enumerate((("bend", "C3"), ("splay", "C0"))):
-            ms = [common.mean_std([x[idx] for x in per_zeta[z]]) for z in zs]
-            ax[0, 0].errorbar(np.abs(zs), [m[0] for m in ms], [m[1] for m in ms], fmt="o" + ls, color=c,
-                              label=f"{lab}, {'extensile' if sign > 0 else 'contractile'}")
-    ax[0, 0].set_xscale("log")
-    ax[0, 0].set_yscale("log")
-    ax[0, 0].set_xlabel("|zeta|")
-    ax[0, 0].set_title(f"(a) b, s at the end (t={s['t_run']:g})")
-    ax[0, 0].legend(fontsize=7)
-    for panel, (var, fixed, xs) in enumerate((("K", J0, s["Ks"]), ("J", K0, Js)), start=1):
+    if not per_zeta:
+        ax[0, 0].set_axis_off()
+        ax[0, 0].set_title("(a) not run (--panels b)")
+    else:
+        for sign, ls in ((+1, "-"), (-1, ":")):
+            zs = sorted([z for z in per_zeta if np.sign(z) == sign], key=abs)
+            for idx, (lab, c) in enumerate((("bend", "C3"), ("splay", "C0"))):
+                ms = [common.mean_std([x[idx] for x in per_zeta[z]]) for z in zs]
+                ax[0, 0].errorbar(np.abs(zs), [m[0] for m in ms], [m[1] for m in ms], fmt="o" + ls, color=c,
+                                  label=f"{lab}, {'extensile' if sign > 0 else 'contractile'}")
+        ax[0, 0].set_xscale("log")
+        ax[0, 0].set_yscale("log")
+        ax[0, 0].set_xlabel("|zeta|")
+        ax[0, 0].set_title(f"(a) b, s at the end (t={s['t_run']:g})")
+        ax[0, 0].legend(fontsize=7)
+    for panel, (var, fixed) in enumerate((("K", J0), ("J", K0)), start=1):
         pts = sorted((kj[0] if var == "K" else kj[1], v) for kj, v in zc.items()
                      if np.isclose(kj[1] if var == "K" else kj[0], fixed))
+        if not pts:
+            ax[0, panel].set_axis_off()
+            ax[0, panel].set_title(f"(b) vs {var}: not run")
+            continue
         x = np.array([p[0] for p in pts])
         y = np.array([p[1] for p in pts])
         ax[0, panel].plot(x, y, "ko", label="measured (growth-rate zero)")
