@@ -139,3 +139,23 @@ def test_fig4_runs_only_the_panels_and_points_it_is_given(tmp_path, monkeypatch)
     assert seen and all(c["model"]["K"] == 2e-5 and abs(c["model"]["zeta"]) == 0.01 for c in seen)
     with pytest.raises(SystemExit):
         mod.main(["--size", "tiny", "--multiples", "1,two", "--out", str(tmp_path)])
+
+
+def _time_and_mass(sim, fields, cells, cfg):
+    """A sampler at module level, so that the processes of --jobs can unpickle it."""
+    return dict(t=float(sim.time), mass=float(sum(float(v.sum()) for v in fields.values())))
+
+
+def test_sweep_in_processes_matches_the_serial_sweep_and_logs_in_order():
+    import common
+
+    s = common.settings(common.parser("x").parse_args(["--size", "tiny", "--t-relax", "1", "--t-run", "2",
+                                                         "--sample-every", "1"]))
+    configs = [common.make_config(s, r, zeta=z) for z, r in ((0.01, 0), (-0.01, 1), (0.02, 0))]
+    lines = []
+    serial = common.run_sweep(configs, _time_and_mass, jobs=1, log=lambda m: None)
+    parallel = common.run_sweep(configs, _time_and_mass, jobs=2, log=lines.append)
+    assert [r["samples"] for r in parallel] == [r["samples"] for r in serial]
+    assert [r["cfg"] for r in parallel] == configs
+    assert [line.split("]")[0] for line in lines] == ["[1/3", "[2/3", "[3/3"]
+    assert len({r["samples"][-1]["mass"] for r in serial}) == 3  # the runs differ, so the order is tested

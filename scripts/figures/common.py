@@ -172,7 +172,8 @@ def run_one(job):
 
 
 def run_sweep(configs, sampler, jobs: int = 1, log=print):
-    """Run every configuration (in ``jobs`` processes when > 1); results in the same order."""
+    """Run every configuration (in ``jobs`` processes when > 1), logging each as it comes in, so that a long
+    sweep shows its progress; results in the same order."""
     jobs_list = [(c, sampler) for c in configs]
     t0 = time.time()
     if jobs <= 1 or len(configs) == 1:
@@ -181,10 +182,11 @@ def run_sweep(configs, sampler, jobs: int = 1, log=print):
             out.append(run_one(j))
             _log_run(log, i, len(configs), out[-1], t0)
         return out
+    out = []
     with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as pool:
-        out = list(pool.map(run_one, jobs_list))
-    for i, r in enumerate(out):
-        _log_run(log, i, len(configs), r, t0)
+        for i, r in enumerate(pool.map(run_one, jobs_list)):
+            out.append(r)
+            _log_run(log, i, len(configs), r, t0)
     return out
 
 
