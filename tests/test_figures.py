@@ -135,6 +135,10 @@ def test_fig4_runs_only_the_panels_and_points_it_is_given(tmp_path, monkeypatch)
             if r["panel"] == "b_zeta_c"}
     assert fits == pytest.approx({k: 2.0 * mod.zeta_c_linear(k, 4e-3) for k in (2e-5, 4e-4)}, rel=1e-6)
     seen.clear()
+    mod.main(["--size", "tiny", "--panels", "b", "--Ks", "", "--K0", "1e-4", "--Js", "2e-3,8e-3", "--multiples", "1",
+              "--out", str(tmp_path)])
+    assert sorted((c["model"]["K"], c["model"]["J"]) for c in seen) == [(1e-4, 2e-3), (1e-4, 8e-3)]
+    seen.clear()
     mod.main(["--size", "tiny", "--panels", "a", "--out", str(tmp_path)])
     assert seen and all(c["model"]["K"] == 2e-5 and abs(c["model"]["zeta"]) == 0.01 for c in seen)
     with pytest.raises(SystemExit):

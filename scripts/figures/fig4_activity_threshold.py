@@ -13,9 +13,10 @@ dotted: the linear-stability estimate.
 
     PYTHONPATH=. python scripts/figures/fig4_activity_threshold.py --size small --out docs/figures
 
---panels, --Ks, --Js and --multiples pick a subset, e.g. the box-size check of docs/FIGURES.md:
+--panels, --Ks, --Js, --K0 and --multiples pick a subset, e.g. the box-size checks of docs/FIGURES.md:
 
-    ... --size small --lattice 128 --panels b --Ks 2e-5,4e-4 --Js 4e-3
+    ... --size small --lattice 128 --panels b --Ks 1e-4,4e-4 --Js 4e-3
+    ... --size small --lattice 128 --panels b --Ks '' --K0 1e-4 --Js 2e-3,4e-3,8e-3
 """
 
 from __future__ import annotations
@@ -81,9 +82,9 @@ def zeta_c_of(points):
 
 
 def floats(text: str) -> list[float]:
-    """A comma-separated list of numbers, for the sweep options."""
+    """A comma-separated list of numbers, for the sweep options ('' for none)."""
     try:
-        return [float(v) for v in text.split(",")]
+        return [float(v) for v in text.split(",")] if text.strip() else []
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of numbers, e.g. 1,2,4") from None
 
@@ -94,7 +95,9 @@ def main(argv=None):
     p.add_argument("--Ks", type=floats, default=None,
                    help="panel (b)'s K values, at J = 4e-3 x j-factor (default by size)")
     p.add_argument("--Js", type=floats, default=None,
-                   help="panel (b)'s J values before j-factor, at K = 2e-5 (default by size)")
+                   help="panel (b)'s J values before j-factor, at K = --K0 (default by size)")
+    p.add_argument("--K0", type=float, default=common.BASE_MODEL["K"],
+                   help="K of panel (b)'s J sweep (default 2e-5, the paper's)")
     p.add_argument("--multiples", type=floats, default=None,
                    help="panel (b)'s zetas as multiples of each (K, J)'s xi K/(3RJ) (default by size)")
     args = p.parse_args(argv)
@@ -104,7 +107,7 @@ def main(argv=None):
             s[key] = v
     out = common.outdir(s)
     print(common.describe(s))
-    K0, J0 = common.BASE_MODEL["K"], common.J_PAPER * s["j_factor"]
+    K0, J0 = args.K0, common.J_PAPER * s["j_factor"]
     runs_a = [common.make_config(s, r, zeta=z, gamma=0.05) for z in s["zetas"] for r in range(s["replicas"])
               if "a" in args.panels]
     Js = [j * s["j_factor"] for j in s["Js"]]
