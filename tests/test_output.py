@@ -65,6 +65,33 @@ def test_the_writer_stores_a_checkpoint_after_the_frames_handed_over_before_it(t
     assert seen == [(frame(k)[1], frame(k)[1]) for k in (4, 8, 12)]
 
 
+def test_the_writer_closes_its_stores_quietly_when_the_parent_dies_with_replies_unread(tmp_path):
+    """kill -9 of the run leaves the writer's last replies unread, so its next read is a connection reset, not an
+    end of file: it must close its stores as at an end of file, with no traceback."""
+    store = str(tmp_path / "t.zarr")
+    TrajectoryWriter.create(store, LX, LY, N).close()
+    mine, theirs = socket.socketpair()
+    conn = Connection(mine.detach())
+    for r in (("open", store, False), ("append", store, *frame(1))):
+        conn.send(r)
+    failed = []
+    server = threading.Thread(target=lambda: _record_failure(failed, writer_process._serve,
+                                                             Connection(theirs.detach()), None, os.getppid()))
+    server.start()
+    time.sleep(0.5)  # both requests served, both replies unread
+    conn.close()
+    server.join(10)
+    assert not server.is_alive() and failed == []
+    assert open_trajectory(store).step.tolist() == [frame(1)[1]]
+
+
+def _record_failure(failed, fn, *args):
+    try:
+        fn(*args)
+    except BaseException as e:
+        failed.append(e)
+
+
 def test_a_failed_frame_write_is_raised_in_the_simulation_thread(tmp_path):
     scene = small_scene()
     store = tmp_path / "run.zarr"

@@ -208,7 +208,7 @@ def _serve(conn: Connection, sock: socket.socket, parent: int) -> None:
     while True:
         try:
             request = conn.recv()
-        except EOFError:
+        except (EOFError, ConnectionResetError):  # the parent is gone; a reset when it died with replies unread
             break
         if request is None or os.getppid() != parent:
             break
