@@ -72,13 +72,14 @@ def test_the_writer_closes_its_stores_quietly_when_the_parent_dies_with_replies_
     TrajectoryWriter.create(store, LX, LY, N).close()
     mine, theirs = socket.socketpair()
     conn = Connection(mine.detach())
-    for r in (("open", store, False), ("append", store, *frame(1))):
-        conn.send(r)
     failed = []
     server = threading.Thread(target=lambda: _record_failure(failed, writer_process._serve,
                                                              Connection(theirs.detach()), None, os.getppid()))
     server.start()
-    time.sleep(0.5)  # both requests served, both replies unread
+    conn.send(("open", store, False))
+    assert conn.recv()[0]
+    conn.send(("append", store, *frame(1)))
+    assert conn.poll(30)  # the frame is stored and its reply sent; it stays unread
     conn.close()
     server.join(10)
     assert not server.is_alive() and failed == []
