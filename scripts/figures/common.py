@@ -80,12 +80,13 @@ def parser(description: str) -> argparse.ArgumentParser:
     return p
 
 
-def settings(args, overrides: dict | None = None) -> dict:
-    """The size's defaults, then the figure's per-size overrides, then the command line."""
+def settings(args, overrides: dict | None = None, options: tuple = ()) -> dict:
+    """The size's defaults, then the figure's per-size overrides, then the command line; ``options`` names the
+    figure's own arguments that override a setting, as (setting, argument) pairs."""
     s = dict(SIZES[args.size])
     s.update((overrides or {}).get(args.size, {}))
     for key, attr in (("replicas", "replicas"), ("t_run", "t_run"), ("t_relax", "t_relax"),
-                      ("sample_every", "sample_every"), ("width", "width"), ("patch", "patch")):
+                      ("sample_every", "sample_every"), ("width", "width"), ("patch", "patch"), *options):
         v = getattr(args, attr)
         if v is not None:
             s[key] = v

@@ -101,21 +101,19 @@ def main(argv=None):
     p.add_argument("--multiples", type=floats, default=None,
                    help="panel (b)'s zetas as multiples of each (K, J)'s xi K/(3RJ) (default by size)")
     args = p.parse_args(argv)
-    s = common.settings(args, OVERRIDES)
-    for key, v in (("Ks", args.Ks), ("Js", args.Js), ("zeta_c_multiples", args.multiples)):
-        if v is not None:
-            s[key] = v
+    s = common.settings(args, OVERRIDES, options=(("Ks", "Ks"), ("Js", "Js"), ("zeta_c_multiples", "multiples")))
     out = common.outdir(s)
     print(common.describe(s))
     K0, J0 = args.K0, common.J_PAPER * s["j_factor"]
-    runs_a = [common.make_config(s, r, zeta=z, gamma=0.05) for z in s["zetas"] for r in range(s["replicas"])
-              if "a" in args.panels]
+    runs_a = ([common.make_config(s, r, zeta=z, gamma=0.05) for z in s["zetas"] for r in range(s["replicas"])]
+              if "a" in args.panels else [])
     Js = [j * s["j_factor"] for j in s["Js"]]
     pairs = [(k, J0) for k in s["Ks"]] + [(K0, j) for j in Js if not np.isclose(j, J0) or K0 not in s["Ks"]]
     s_c = dict(s, t_run=s["t_c"])
-    runs_c = [common.make_config(s_c, r, zeta=z, gamma=0.05, K=k, J=j)
-              for (k, j) in pairs for z in (f * zeta_c_linear(k, j) for f in s["zeta_c_multiples"])
-              for r in range(s["replicas"]) if "b" in args.panels]
+    runs_c = ([common.make_config(s_c, r, zeta=z, gamma=0.05, K=k, J=j)
+               for (k, j) in pairs for z in (f * zeta_c_linear(k, j) for f in s["zeta_c_multiples"])
+               for r in range(s["replicas"])]
+              if "b" in args.panels else [])
     res = common.run_sweep(runs_a + runs_c, sample, s["jobs"])
     res_a, res_c = res[:len(runs_a)], res[len(runs_a):]
 
