@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Stages warp-lang and zarr for the GPU machine in two device calls instead of ../shared/gpu/stage-wheels.sh's three:
 # the wheels unpacked into one site directory (warp's examples and tests left out), as a tar under xz -9 (100 MB,
-# where the warp wheel's zip is 150 MB), split into a 60 MiB part and the rest. One call fewer is one start fewer
+# where the warp wheel's zip is 150 MB), split into a 52 MiB part and the rest (the device tool carries 64 MiB with the tree). One call fewer is one start fewer
 # that can fail, and one fewer gap in which a warm machine can be taken back. Run from the project's root, after
 # stage-wheels.sh has written .gpu/1-3 (about 3 minutes on two cores):
 #   bash scripts/stage_site.sh
@@ -24,7 +24,7 @@ for unused in ("examples", "tests"):
 PY
 tar -C "$work/site" -cf - . | xz -9 -T0 > "$work/site.tar.xz"
 rm -rf .gpu/s1 .gpu/s2 && mkdir -p .gpu/s1 .gpu/s2
-(cd "$work" && sha256sum site.tar.xz > site.sha256 && split -b 60M -d site.tar.xz site.part.)
+(cd "$work" && sha256sum site.tar.xz > site.sha256 && split -b 52M -d site.tar.xz site.part.)
 mv "$work/site.part.00" .gpu/s1/ && mv "$work/site.part.01" "$work/site.sha256" .gpu/s2/
 du -sh .gpu/s1 .gpu/s2
 cat <<'TXT'

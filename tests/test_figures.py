@@ -163,3 +163,31 @@ def test_sweep_in_processes_matches_the_serial_sweep_and_logs_in_order():
     assert [r["cfg"] for r in parallel] == configs
     assert [line.split("]")[0] for line in lines] == ["[1/3", "[2/3", "[3/3"]
     assert len({r["samples"][-1]["mass"] for r in serial}) == 3  # the runs differ, so the order is tested
+
+
+def test_a_run_whose_relaxation_blows_up_is_logged_and_left_out_and_the_sweep_goes_on():
+    import common
+
+    s = common.settings(common.parser("x").parse_args(["--size", "tiny", "--t-relax", "2", "--t-run", "1"]))
+    tight = common.settings(common.parser("x").parse_args(["--size", "tiny", "--t-relax", "2", "--t-run", "1",
+                                                           "--phi-max", "1.0001"]))
+    configs = [common.make_config(tight, 0, zeta=0.01), common.make_config(s, 0, zeta=0.01)]
+    lines = []
+    res = common.run_sweep(configs, _time_and_mass, jobs=1, log=lines.append)
+    assert res[0]["samples"] == [] and res[0]["status"].startswith("failed in the relaxation")
+    assert "outside [-0.5, 1.0001]" in res[0]["status"]  # --phi-max reached the simulation's monitor
+    assert "t_end=- failed in the relaxation" in lines[0]
+    assert res[1]["status"] == "ok" and res[1]["samples"]
+    assert common.started(res) == [res[1]]
+
+
+def test_zetas_and_gammas_options_set_the_sweep_of_figs_5_to_7():
+    import common
+
+    p = common.add_sweep_options(common.parser("x"))
+    s = common.settings(p.parse_args(["--size", "tiny", "--zetas", "0.01,0.04", "--gammas", "0.1"]),
+                        {"tiny": dict(zetas=[0.02], gammas=[0.05, 0.1])}, options=common.SWEEP_OPTIONS)
+    got = [(c["model"]["gamma"], c["model"]["zeta"]) for c in common.sweep_configs(s)]
+    assert got == [(0.1, 0.01), (0.1, -0.01), (0.1, 0.04), (0.1, -0.04)]
+    with pytest.raises(SystemExit):
+        p.parse_args(["--gammas", "0.1,big"])

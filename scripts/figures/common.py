@@ -72,12 +72,34 @@ def parser(description: str) -> argparse.ArgumentParser:
     p.add_argument("--j-factor", type=float, default=1.0,
                    help="J = 4e-3 x this (1: the paper's printed J; 5: the effective J of the code behind the paper)")
     p.add_argument("--mu", type=float, default=10.0, help="area stiffness mu (default 10; the presets use 3)")
+    p.add_argument("--phi-max", type=float, default=None,
+                   help="blow-up bound on phi (default MODEL.md's 1.5; the relaxation at gamma = 0.01 overshoots it, "
+                        "docs/FIGURES.md)")
     p.add_argument("--jobs", type=int, default=1, help="runs in parallel (processes); 1 = in this process")
     p.add_argument("--seed", type=int, default=1, help="seed of replica 0 (replica r uses seed + r)")
     p.add_argument("--lattice", type=int, default=None,
                    help="lattice side L (default by size); the cell count follows at the size's packing, "
                         "so a box-size check changes nothing else")
     return p
+
+
+def floats(text: str) -> list[float]:
+    """A comma-separated list of numbers, for the sweep options ('' for none)."""
+    try:
+        return [float(v) for v in text.split(",")] if text.strip() else []
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of numbers, e.g. 1,2,4") from None
+
+
+def add_sweep_options(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """--zetas and --gammas for the (gamma, +-zeta) sweeps of Figs 5-7, e.g. to leave out a gamma whose
+    relaxation fails at a size; pass ``SWEEP_OPTIONS`` to ``settings``."""
+    p.add_argument("--zetas", type=floats, default=None, help="|zeta| values, comma-separated (default by size)")
+    p.add_argument("--gammas", type=floats, default=None, help="gamma values, comma-separated (default by size)")
+    return p
+
+
+SWEEP_OPTIONS = (("zetas", "zetas"), ("gammas", "gammas"))
 
 
 def settings(args, overrides: dict | None = None, options: tuple = ()) -> dict:
@@ -96,8 +118,8 @@ def settings(args, overrides: dict | None = None, options: tuple = ()) -> dict:
                              "use a lattice that holds a few cells")
         s["N"] = round(s["N"] * (args.lattice / s["L"]) ** 2)
         s["L"] = args.lattice
-    s.update(mu=args.mu, size=args.size, device=args.device, j_factor=args.j_factor, seed=args.seed, jobs=args.jobs,
-             out=args.out)
+    s.update(mu=args.mu, phi_max=args.phi_max, size=args.size, device=args.device, j_factor=args.j_factor,
+             seed=args.seed, jobs=args.jobs, out=args.out)
     return s
 
 
@@ -108,8 +130,8 @@ def make_config(s: dict, replica: int, **model) -> dict:
     m["mu"] = s["mu"]
     m.update(model)
     return dict(L=s["L"], N=s["N"], t_relax=s["t_relax"], t_run=s["t_run"], sample_every=s["sample_every"],
-                width=s["width"], patch=s["patch"], device=s["device"], seed=s["seed"] + replica, replica=replica,
-                model=m)
+                width=s["width"], patch=s["patch"], phi_max=s["phi_max"], device=s["device"], seed=s["seed"] + replica,
+                replica=replica, model=m)
 
 
 def sweep_configs(s: dict) -> list[dict]:
@@ -124,6 +146,8 @@ def build(cfg: dict):
 
     params = {**cfg["model"], "dt": 0.2, "integrator": "heun", "stencil": "5pt", "precision": "float32",
               "check_every": 10, "patch": cfg["patch"]}
+    if cfg.get("phi_max") is not None:
+        params["phi_max"] = cfg["phi_max"]
     sim = Simulation.seeded(cfg["N"], cfg["L"], cfg["L"], params, seed=cfg["seed"], device=cfg["device"])
     sim.relax(cfg["t_relax"])
     return sim
@@ -141,7 +165,11 @@ def run_one(job):
     from warpcell.errors import StabilityError
 
     t0 = time.time()
-    sim = build(cfg)
+    try:
+        sim = build(cfg)
+    except StabilityError as e:  # the passive relaxation itself failed: no sample to keep
+        return dict(cfg=cfg, t=np.array([]), samples=[], status=f"failed in the relaxation: {str(e)[:120]}",
+                    wall=time.time() - t0, final={})
     dt = sim.numerics.dt
     steps_per = max(1, round(cfg["sample_every"] / dt))
     total = round(cfg["t_run"] / dt)
@@ -191,10 +219,16 @@ def run_sweep(configs, sampler, jobs: int = 1, log=print):
     return out
 
 
+def started(results: list[dict]) -> list[dict]:
+    """The results that hold samples: a run whose relaxation failed has none, and its log line says why."""
+    return [r for r in results if r["samples"]]
+
+
 def _log_run(log, i, n, r, t0):
     m = r["cfg"]["model"]
+    t_end = f"{r['t'][-1]:.0f}" if len(r["t"]) else "-"
     log(f"[{i + 1}/{n}] zeta={m['zeta']:+.3g} gamma={m['gamma']:g} K={m['K']:g} J={m['J']:g} "
-        f"seed={r['cfg']['seed']}: t_end={r['t'][-1]:.0f} {r['status']} ({r['wall']:.1f} s; {time.time() - t0:.0f} s total)")
+        f"seed={r['cfg']['seed']}: t_end={t_end} {r['status']} ({r['wall']:.1f} s; {time.time() - t0:.0f} s total)")
 
 
 def mean_std(values):
@@ -239,7 +273,8 @@ def describe(s: dict) -> str:
             f"sample_every={s['sample_every']:g} width={s['width']} patch={s['patch'] or 'auto'} "
             f"replicas={s['replicas']} "
             f"J={J_PAPER * s['j_factor']:g} (j_factor={s['j_factor']:g}) device={s['device']}; "
-            f"mu={s['mu']:g} R=8 lambda=4 kappa=0.2 xi=1 K=2e-5 dt=0.2 heun float32")
+            f"mu={s['mu']:g} R=8 lambda=4 kappa=0.2 xi=1 K=2e-5 dt=0.2 heun float32"
+            + (f" phi_max={s['phi_max']:g}" if s.get("phi_max") is not None else ""))
 
 
 def wrapped(s: dict, width: int = 60) -> str:

@@ -51,7 +51,7 @@ def main(argv=None):
     runs_c = [common.make_config(s_c, r, zeta=sign * a, gamma=0.1)
               for a in s["zetas_c"] for sign in (+1, -1) for r in range(s["replicas"])]
     res = common.run_sweep(runs_b + runs_c, _Sampler(), s["jobs"])
-    res_b, res_c = res[:len(runs_b)], res[len(runs_b):]
+    res_b, res_c = common.started(res[:len(runs_b)]), common.started(res[len(runs_b):])
 
     rows = []
     for r in res_b:

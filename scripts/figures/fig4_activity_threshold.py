@@ -21,7 +21,6 @@ dotted: the linear-stability estimate.
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -81,24 +80,16 @@ def zeta_c_of(points):
     return float(-c / a) if a > 0 else np.nan
 
 
-def floats(text: str) -> list[float]:
-    """A comma-separated list of numbers, for the sweep options ('' for none)."""
-    try:
-        return [float(v) for v in text.split(",")] if text.strip() else []
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of numbers, e.g. 1,2,4") from None
-
-
 def main(argv=None):
     p = common.parser(__doc__.splitlines()[0])
     p.add_argument("--panels", choices=["ab", "a", "b"], default="ab", help="which panels' runs to make (default ab)")
-    p.add_argument("--Ks", type=floats, default=None,
+    p.add_argument("--Ks", type=common.floats, default=None,
                    help="panel (b)'s K values, at J = 4e-3 x j-factor (default by size)")
-    p.add_argument("--Js", type=floats, default=None,
+    p.add_argument("--Js", type=common.floats, default=None,
                    help="panel (b)'s J values before j-factor, at K = --K0 (default by size)")
     p.add_argument("--K0", type=float, default=common.BASE_MODEL["K"],
                    help="K of panel (b)'s J sweep (default 2e-5, the paper's)")
-    p.add_argument("--multiples", type=floats, default=None,
+    p.add_argument("--multiples", type=common.floats, default=None,
                    help="panel (b)'s zetas as multiples of each (K, J)'s xi K/(3RJ) (default by size)")
     args = p.parse_args(argv)
     s = common.settings(args, OVERRIDES, options=(("Ks", "Ks"), ("Js", "Js"), ("zeta_c_multiples", "multiples")))
@@ -115,7 +106,7 @@ def main(argv=None):
                for r in range(s["replicas"])]
               if "b" in args.panels else [])
     res = common.run_sweep(runs_a + runs_c, sample, s["jobs"])
-    res_a, res_c = res[:len(runs_a)], res[len(runs_a):]
+    res_a, res_c = common.started(res[:len(runs_a)]), common.started(res[len(runs_a):])
 
     rows = []
     per_zeta = {}

@@ -42,12 +42,12 @@ def sample(sim, fields, cells, cfg):
 
 
 def main(argv=None):
-    args = common.parser(__doc__.splitlines()[0]).parse_args(argv)
-    s = common.settings(args, OVERRIDES)
+    args = common.add_sweep_options(common.parser(__doc__.splitlines()[0])).parse_args(argv)
+    s = common.settings(args, OVERRIDES, options=common.SWEEP_OPTIONS)
     out = common.outdir(s)
     print(common.describe(s))
     configs = common.sweep_configs(s)
-    res = common.run_sweep(configs, sample, s["jobs"])
+    res = common.started(common.run_sweep(configs, sample, s["jobs"]))
 
     rows, hists = [], {}
     for r in res:

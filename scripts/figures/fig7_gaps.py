@@ -38,10 +38,10 @@ def sample(sim, fields, cells, cfg):
 
 
 def main(argv=None):
-    p = common.parser(__doc__.splitlines()[0])
+    p = common.add_sweep_options(common.parser(__doc__.splitlines()[0]))
     p.set_defaults(mu=3.0)
     args = p.parse_args(argv)
-    s = common.settings(args, OVERRIDES)
+    s = common.settings(args, OVERRIDES, options=common.SWEEP_OPTIONS)
     out = common.outdir(s)
     print(common.describe(s))
     zmin, zmax = min(s["zetas"]), max(s["zetas"])
@@ -50,7 +50,7 @@ def main(argv=None):
         m = c["model"]
         c["keep_cells"] = (c["replica"] == 0 and m["zeta"] in (zmin, zmax) and m["gamma"] == s["gammas"][0]
                            and s["N"] * s["L"] ** 2 <= 2e7)
-    res = common.run_sweep(configs, sample, s["jobs"])
+    res = common.started(common.run_sweep(configs, sample, s["jobs"]))
 
     rows, series, areas = [], {}, {}
     R = common.BASE_MODEL["R"]
