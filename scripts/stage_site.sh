@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Stages warp-lang and zarr for the GPU machine in two device calls instead of ../shared/gpu/stage-wheels.sh's three:
 # the wheels unpacked into one site directory (warp's examples and tests left out), as a tar under xz -9 (100 MB,
-# where the warp wheel's zip is 150 MB), split into a 52 MiB part and the rest (the device tool carries 64 MiB with the tree). One call fewer is one start fewer
-# that can fail, and one fewer gap in which a warm machine can be taken back. Run from the project's root, after
-# stage-wheels.sh has written .gpu/1-3 (about 3 minutes on two cores):
+# where the warp wheel's zip is 150 MB), split into a 52 MiB part and the rest: the device tool carries 64 MiB,
+# the tree included, and at 60 MiB the first part no longer fitted beside the tree (session 37). One call fewer is
+# one start fewer that can fail, and one fewer gap in which a warm machine can be taken back. Run from the project's
+# root, after stage-wheels.sh has written .gpu/1-3 (about 3 minutes on two cores):
 #   bash scripts/stage_site.sh
 # It writes .gpu/s1 and .gpu/s2 (git-ignored with .gpu/) and prints the two calls.
 set -euo pipefail
