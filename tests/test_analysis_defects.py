@@ -120,6 +120,15 @@ def test_charges_sum_to_zero_on_random_smooth_periodic_fields(seed):
     assert found.charge.sum() == 0.0
 
 
+
+def test_each_edge_counts_once_so_charges_cancel_even_at_exact_quarter_turns():
+    # Steps of exactly ±π/2 sit on the wrap's boundary; wrapped once per edge, the two plaquettes
+    # either side of it see opposite steps, so this checkerboard has no defects at all (wrapping each
+    # loop's four steps separately gave every plaquette +1 here).
+    y, x = np.mgrid[0:8, 0:8]
+    for theta in ((np.pi / 2) * ((x + y) % 2), (np.pi / 2) * (x % 2)):
+        assert not winding(theta).any()
+
 def test_winding_map_sign_convention():
     # θ = +½ atan2(y - y0, x - x0) winds counter-clockwise with x right, y up: charge +½.
     y, x = np.mgrid[0:16, 0:16].astype(float)

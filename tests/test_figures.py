@@ -191,3 +191,34 @@ def test_zetas_and_gammas_options_set_the_sweep_of_figs_5_to_7():
     assert got == [(0.1, 0.01), (0.1, -0.01), (0.1, 0.04), (0.1, -0.04)]
     with pytest.raises(SystemExit):
         p.parse_args(["--gammas", "0.1,big"])
+
+
+def test_fig5_averages_fields_around_defects_only_in_panel_e_s_runs(monkeypatch, tmp_path):
+    import numpy as np
+
+    import common
+
+    mod = _load("fig5_defects")
+    seen = []
+
+    class Captured(Exception):
+        pass
+
+    def capture(configs, sampler, jobs=1, log=print):
+        seen.extend(configs)
+        raise Captured
+
+    monkeypatch.setattr(common, "run_sweep", capture)
+    with pytest.raises(Captured):
+        mod.main(["--size", "tiny", "--zetas", "0.01,0.04", "--gammas", "0.05,0.1", "--out", str(tmp_path)])
+    marked = {(c["model"]["zeta"], c["model"]["gamma"]) for c in seen if c["average_fields"]}
+    assert marked == {(0.04, 0.1)} and len(seen) == 8
+    y, x = np.mgrid[0:48, 0:48].astype(float)
+    theta = 0.5 * np.arctan2(y - 23.5, x - 11.5) - 0.5 * np.arctan2(y - 23.5, x - 35.5)  # a +½ and a -½
+    fields = dict(Qxx=np.cos(2 * theta), Qxy=np.sin(2 * theta), vx=np.ones((48, 48)), vy=np.zeros((48, 48)))
+    cfg = dict(width=1, L=48)
+    plain = mod.sample(None, fields, None, dict(cfg, average_fields=False))
+    full = mod.sample(None, fields, None, dict(cfg, average_fields=True))
+    assert sorted(plain["charge"]) == [-0.5, 0.5] and "plus" not in plain and "minus" not in plain
+    assert full["plus"][0] == 1 and full["minus"][0] == 1
+    assert all(np.array_equal(plain[k], full[k]) for k in ("x", "y", "charge"))

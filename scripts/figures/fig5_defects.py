@@ -36,13 +36,15 @@ MAX_STEP = 6.0
 def sample(sim, fields, cells, cfg):
     Qxx, Qxy, vx, vy = fields["Qxx"], fields["Qxy"], fields["vx"], fields["vy"]
     found = wa.defects(Qxx, Qxy, cfg["width"])
-    hw = min(24, cfg["L"] // 4)
     out = dict(x=np.asarray(found.x), y=np.asarray(found.y), charge=np.asarray(found.charge),
                vrms=wa.v_rms(vx, vy))
-    for q, key in ((0.5, "plus"), (-0.5, "minus")):
-        avg = wa.defect_averaged_fields(found, vx, vy, Qxx, Qxy, hw, charge=q)
-        if avg.count:
-            out[key] = (avg.count, avg.count * avg.vx, avg.count * avg.vy, avg.count * avg.Qxx, avg.count * avg.Qxy)
+    if cfg.get("average_fields"):  # panel (e)'s runs only
+        hw = min(24, cfg["L"] // 4)
+        for q, key in ((0.5, "plus"), (-0.5, "minus")):
+            avg = wa.defect_averaged_fields(found, vx, vy, Qxx, Qxy, hw, charge=q)
+            if avg.count:
+                out[key] = (avg.count, avg.count * avg.vx, avg.count * avg.vy, avg.count * avg.Qxx,
+                            avg.count * avg.Qxy)
     return out
 
 
@@ -100,6 +102,9 @@ def main(argv=None):
     out = common.outdir(s)
     print(common.describe(s))
     configs = common.sweep_configs(s)
+    zmax, gref = max(s["zetas"]), max(s["gammas"])
+    for c in configs:  # panel (e)'s runs; the window averages cost most of a sample, so only they take them
+        c["average_fields"] = c["model"]["zeta"] == zmax and c["model"]["gamma"] == gref
     res = common.started(common.run_sweep(configs, sample, s["jobs"]))
 
     rows, msds, summary = [], {}, []
@@ -108,7 +113,6 @@ def main(argv=None):
         summary.append(row)
         rows.append(dict(panel="run", **row))
         msds[(row["zeta"], row["gamma"], row["replica"])] = msd
-    zmax, gref = max(s["zetas"]), max(s["gammas"])
     for (z, g, rep), msd in msds.items():
         if abs(z) == zmax and g == gref:
             for key, (lag, d2, cnt) in msd.items():
@@ -118,8 +122,7 @@ def main(argv=None):
     # (e) defect-averaged fields, extensile, largest |zeta|, gamma = gref
     avgs = {}
     for r in res:
-        m = r["cfg"]["model"]
-        if m["zeta"] == zmax and m["gamma"] == gref:
+        if r["cfg"]["average_fields"]:
             for key in ("plus", "minus"):
                 for smp in r["samples"]:
                     if key in smp:

@@ -51,12 +51,14 @@ def _wrap_half_pi(d):
 
 
 def winding(theta):
-    """Charge of every plaquette: array [y, x] for the loop (x,y)→(x+1,y)→(x+1,y+1)→(x,y+1)."""
-    t10 = np.roll(theta, -1, axis=1)
-    t11 = np.roll(t10, -1, axis=0)
-    t01 = np.roll(theta, -1, axis=0)
-    total = (_wrap_half_pi(t10 - theta) + _wrap_half_pi(t11 - t10)
-             + _wrap_half_pi(t01 - t11) + _wrap_half_pi(theta - t01))
+    """Charge of every plaquette: array [y, x] for the loop (x,y)→(x+1,y)→(x+1,y+1)→(x,y+1).
+
+    Each lattice edge's wrapped step is computed once and enters its two plaquettes with opposite
+    signs, so the charges of a periodic lattice sum to zero exactly (and it takes two wraps, not four).
+    """
+    step_x = _wrap_half_pi(np.roll(theta, -1, axis=1) - theta)  # edge (x,y)→(x+1,y)
+    step_y = _wrap_half_pi(np.roll(theta, -1, axis=0) - theta)  # edge (x,y)→(x,y+1)
+    total = step_x + np.roll(step_y, -1, axis=1) - np.roll(step_x, -1, axis=0) - step_y
     return np.round(total / np.pi) / 2.0
 
 

@@ -34,11 +34,11 @@ def _link(prev, new, box, max_step):
     pairs = a.sparse_distance_matrix(b, max_step, output_type="ndarray")
     pairs = pairs[np.argsort(pairs["v"], kind="stable")]
     used_a, used_b, out = set(), set(), []
-    for i, j in zip(pairs["i"], pairs["j"]):
+    for i, j in zip(pairs["i"].tolist(), pairs["j"].tolist()):  # Python ints: the loop's sets hash them fast
         if i not in used_a and j not in used_b:
             used_a.add(i)
             used_b.add(j)
-            out.append((int(i), int(j)))
+            out.append((i, j))
     return out
 
 
@@ -63,15 +63,16 @@ def track_defects(frames, box, max_step, times=None):
             last = np.array([t["last"] for t in mine]).reshape(-1, 2)
             links = dict(_link(last, xy[idx], box, max_step))
             taken = set(links.values())
-            for i, t in enumerate(mine):
-                if i in links:
-                    p = xy[idx[links[i]]]
-                    t["xy"].append(t["xy"][-1] + minimum_image(p - t["last"], box))
-                    t["frames"].append(f)
-                    t["last"] = p
-                    still_open.append(t)
-                else:
-                    done.append(t)
+            linked = sorted(links)
+            new_xy = xy[idx[[links[i] for i in linked]]].reshape(-1, 2)
+            steps = minimum_image(new_xy - last[linked], box)  # one call for the frame's links
+            for i, p, d in zip(linked, new_xy, steps):
+                t = mine[i]
+                t["xy"].append(t["xy"][-1] + d)
+                t["frames"].append(f)
+                t["last"] = p
+                still_open.append(t)
+            done.extend(t for i, t in enumerate(mine) if i not in links)
             for j in range(idx.size):
                 if j not in taken:
                     p = xy[idx[j]]
