@@ -5,33 +5,30 @@ reader can see whether a stop is the scheme's or the model's (docs/FIGURES.md, "
 
     python scripts/relaxation_phi_peak.py --lattice 96 --gammas 0.01,0.05 --mus 10 --dts 0.2,0.1 [--device cuda]
 
-The cells are the figure scripts' (R = 8, lambda = 4, kappa = 0.2, patch 49), at the paper's packing (896 on 400²).
+The cells are the figure scripts' (common.BASE_MODEL, patch 49), at the paper's packing (896 on 400²); the
+relaxation drops zeta, K and J.
 """
 
 import argparse
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
-import warp as wp
 
-wp.config.log_level = 30
+sys.path.insert(0, str(Path(__file__).resolve().parent / "figures"))
+import common  # noqa: E402  (the figure scripts' cells and list option)
 
 from warpcell import Simulation  # noqa: E402
 from warpcell.errors import StabilityError  # noqa: E402
-
-CELL = {"R": 8.0, "lambda": 4.0, "kappa": 0.2, "xi": 1.0, "zeta": 0.0, "K": 2e-5, "J": 4e-3}  # relax() drops zeta, K, J
-
-
-def floats(text: str) -> list[float]:
-    return [float(v) for v in text.split(",")]
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--lattice", type=int, default=96, help="side L; the cell count keeps the paper's packing")
-    ap.add_argument("--gammas", type=floats, default=[0.01, 0.05])
-    ap.add_argument("--mus", type=floats, default=[10.0])
-    ap.add_argument("--dts", type=floats, default=[0.2])
+    ap.add_argument("--gammas", type=common.floats, default=[0.01, 0.05])
+    ap.add_argument("--mus", type=common.floats, default=[10.0])
+    ap.add_argument("--dts", type=common.floats, default=[0.2])
     ap.add_argument("--t-relax", type=float, default=200.0)
     ap.add_argument("--every", type=float, default=20.0)
     ap.add_argument("--seed", type=int, default=1)
@@ -42,7 +39,7 @@ def main(argv=None) -> int:
     for gamma in args.gammas:
         for mu in args.mus:
             for dt in args.dts:
-                params = {**CELL, "gamma": gamma, "mu": mu, "dt": dt, "integrator": "heun", "stencil": "5pt",
+                params = {**common.BASE_MODEL, "gamma": gamma, "mu": mu, "dt": dt, "integrator": "heun", "stencil": "5pt",
                           "precision": "float32", "patch": 49, "phi_min": -1e3, "phi_max": 1e3}
                 sim = Simulation.seeded(n, args.lattice, args.lattice, params, seed=args.seed, device=args.device)
                 t0, peaks, t = time.time(), [], 0.0
