@@ -200,22 +200,22 @@ def run_one(job):
     return dict(cfg=cfg, t=np.array(times), samples=samples, status=status, wall=time.time() - t0, final=final)
 
 
+def in_processes(fn, items: list, jobs: int = 1):
+    """``fn`` over ``items``, in ``jobs`` spawned processes when > 1; yields the results in order as they come."""
+    if jobs <= 1 or len(items) <= 1:
+        yield from map(fn, items)
+        return
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as pool:
+        yield from pool.map(fn, items)
+
+
 def run_sweep(configs, sampler, jobs: int = 1, log=print):
     """Run every configuration (in ``jobs`` processes when > 1), logging each as it comes in, so that a long
     sweep shows its progress; results in the same order."""
-    jobs_list = [(c, sampler) for c in configs]
-    t0 = time.time()
-    if jobs <= 1 or len(configs) == 1:
-        out = []
-        for i, j in enumerate(jobs_list):
-            out.append(run_one(j))
-            _log_run(log, i, len(configs), out[-1], t0)
-        return out
-    out = []
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as pool:
-        for i, r in enumerate(pool.map(run_one, jobs_list)):
-            out.append(r)
-            _log_run(log, i, len(configs), r, t0)
+    t0, out = time.time(), []
+    for i, r in enumerate(in_processes(run_one, [(c, sampler) for c in configs], jobs)):
+        out.append(r)
+        _log_run(log, i, len(configs), r, t0)
     return out
 
 

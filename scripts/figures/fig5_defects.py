@@ -108,8 +108,7 @@ def main(argv=None):
     res = common.started(common.run_sweep(configs, sample, s["jobs"]))
 
     rows, msds, summary = [], {}, []
-    for r in res:
-        row, msd = analyse(r)
+    for row, msd in common.in_processes(analyse, res, s["jobs"]):  # the tracking: minutes, serially, at the paper size
         summary.append(row)
         rows.append(dict(panel="run", **row))
         msds[(row["zeta"], row["gamma"], row["replica"])] = msd
