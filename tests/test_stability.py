@@ -98,3 +98,13 @@ def test_cell_mask_larger_than_patch_is_rejected():
     phi = disc(100, (50, 50), 30)[None]
     with pytest.raises(ParameterError, match="does not fit in its"):
         warpcell.Simulation.from_fields(phi, [0.0], PASSIVE, device="cpu")
+
+
+def test_weak_tension_overshoot_names_phi_max_not_dt(device):
+    """At the paper's packing and gamma = 0.01 the relaxation lifts phi past 1.5 at any dt (docs/FIGURES.md): the
+    message must point at numerics.phi_max, and raising it lets the same relaxation through."""
+    params = {"R": 8.0, "lambda": 4.0, "gamma": 0.01, "mu": 10.0, "kappa": 0.2, "dt": 0.2, "patch": 41}
+    sim = warpcell.Simulation.seeded(23, 64, 64, params, seed=1, device=device)
+    with pytest.raises(StabilityError, match=r"outside \[-0.5, 1.5\].*maybe not dt.*raise numerics.phi_max"):
+        sim.relax(20.0)
+    warpcell.Simulation.seeded(23, 64, 64, {**params, "phi_max": 2.5}, seed=1, device=device).relax(20.0)

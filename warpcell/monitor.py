@@ -8,15 +8,29 @@ from warpcell.errors import StabilityError
 from warpcell.parameters import ModelParameters, Numerics
 
 
-def _dt_hint(model: ModelParameters, numerics: Numerics) -> str:
+def _explicit_limit(model: ModelParameters) -> float:
     # The Laplacian (diffusivity 2 gamma lambda) plus the double well's curvature: measured limits of a lone
     # cell lie 2-4 % above this (docs/ACCURACY.md); tissues at small gamma lambda go unstable sooner.
     g, lam = model.gamma, model.lambda_
-    limit = 1.0 / (8.0 * g * lam + 4.0 * g / lam) if g > 0 else float("inf")
+    return 1.0 / (8.0 * g * lam + 4.0 * g / lam) if g > 0 else float("inf")
+
+
+def _dt_hint(model: ModelParameters, numerics: Numerics) -> str:
     return (
-        f"likely cause: dt = {numerics.dt:g} too large for gamma = {g:g}, lambda = {lam:g} "
-        f"(explicit limit ~ 1/(8 gamma lambda + 4 gamma/lambda) = {limit:.3g}) or stiff area/repulsion terms (mu = {model.mu:g}, "
+        f"likely cause: dt = {numerics.dt:g} too large for gamma = {model.gamma:g}, lambda = {model.lambda_:g} "
+        f"(explicit limit ~ 1/(8 gamma lambda + 4 gamma/lambda) = {_explicit_limit(model):.3g}) or stiff area/repulsion terms (mu = {model.mu:g}, "
         f"kappa = {model.kappa:g}); reduce dt"
+    )
+
+
+def _overshoot_hint(model: ModelParameters, numerics: Numerics) -> str:
+    # A finite phi above the bound at a dt far below the limit: weak tension lets a compressed cell fill past
+    # phi = 1 to meet the area term, the same at any dt (scripts/relaxation_phi_peak.py, docs/FIGURES.md).
+    return (
+        f"likely cause: maybe not dt (= {numerics.dt:g}, under half the explicit limit "
+        f"{_explicit_limit(model):.3g}): at gamma = {model.gamma:g} against mu = {model.mu:g} a compressed cell's phi "
+        "can rise past 1 to meet the area term at any dt; if half the dt stops at the same time, raise "
+        "numerics.phi_max (e.g. 2.5), else reduce dt"
     )
 
 
@@ -45,7 +59,10 @@ def diagnose_health(health: np.ndarray, models: list[ModelParameters], sizes: li
     out_of_range = (lo < numerics.phi_min) | (hi > numerics.phi_max)
     if np.any(out_of_range):
         i = int(np.argmax(out_of_range))
-        fail(i, f"has phi in [{lo[i]:.3g}, {hi[i]:.3g}], outside [{numerics.phi_min:g}, {numerics.phi_max:g}]")
+        m = models[replica(i)]
+        overshoot = lo[i] >= numerics.phi_min and numerics.dt < 0.5 * _explicit_limit(m)
+        fail(i, f"has phi in [{lo[i]:.3g}, {hi[i]:.3g}], outside [{numerics.phi_min:g}, {numerics.phi_max:g}]",
+             _overshoot_hint(m, numerics) if overshoot else None)
     if np.any(area > numerics.area_max * A0):
         i = int(np.argmax(area / A0))
         fail(i, f"has area sum(phi^2) = {area[i]:.4g} > {numerics.area_max:g} A0")
