@@ -112,7 +112,7 @@ def test_fig4_runs_only_the_panels_and_points_it_is_given(tmp_path, monkeypatch)
     mod = _load("fig4_activity_threshold")
     seen = []
 
-    def no_runs(configs, sampler, jobs=1, log=print):
+    def no_runs(configs, sampler, jobs=1, log=print, runs_dir=None):
         """b grows as exp(100 (zeta - 2 zeta_lin) t): the growth-rate zero must come out at 2 x the estimate."""
         seen.extend(configs)
         out = []
@@ -204,7 +204,7 @@ def test_fig5_averages_fields_around_defects_only_in_panel_e_s_runs(monkeypatch,
     class Captured(Exception):
         pass
 
-    def capture(configs, sampler, jobs=1, log=print):
+    def capture(configs, sampler, jobs=1, log=print, runs_dir=None):
         seen.extend(configs)
         raise Captured
 
@@ -222,3 +222,35 @@ def test_fig5_averages_fields_around_defects_only_in_panel_e_s_runs(monkeypatch,
     assert sorted(plain["charge"]) == [-0.5, 0.5] and "plus" not in plain and "minus" not in plain
     assert full["plus"][0] == 1 and full["minus"][0] == 1
     assert all(np.array_equal(plain[k], full[k]) for k in ("x", "y", "charge"))
+
+
+def test_a_sweep_with_a_runs_dir_reads_back_what_it_kept_and_runs_only_the_rest(tmp_path, monkeypatch):
+    import common
+
+    s = common.settings(common.parser("x").parse_args(["--size", "tiny", "--t-relax", "1", "--t-run", "2",
+                                                         "--sample-every", "1"]))
+    configs = [common.make_config(s, r, zeta=z) for z, r in ((0.01, 0), (-0.01, 1))]
+    first = common.run_sweep(configs, _time_and_mass, log=lambda m: None, runs_dir=tmp_path / "runs")
+    assert len(list((tmp_path / "runs").glob("*.pkl"))) == 2 and not list((tmp_path / "runs").glob("*.tmp"))
+    ran = []
+    real = common.run_one
+    monkeypatch.setattr(common, "run_one", lambda job: ran.append(job[0]) or real(job))
+    lines = []
+    more = configs + [common.make_config(s, 0, zeta=0.02)]
+    again = common.run_sweep(more, _time_and_mass, log=lines.append, runs_dir=tmp_path / "runs")
+    assert ran == [more[2]]  # only the new configuration ran
+    assert [r["samples"] for r in again[:2]] == [r["samples"] for r in first]
+    assert [("kept in" in line) for line in lines] == [True, True, False]
+    assert [line.split("]")[0] for line in lines] == ["[1/3", "[2/3", "[3/3"]
+    other = common.run_sweep(configs[:1], _other_sampler, log=lambda m: None, runs_dir=tmp_path / "runs")
+    assert "other" in other[0]["samples"][0]  # another sampler is another run, not the kept one
+    kept = sorted((tmp_path / "runs").glob("*.pkl"), key=lambda p: p.stat().st_mtime)[0]
+    kept.write_bytes(b"not a pickle")
+    ran.clear()
+    lines.clear()
+    common.run_sweep(more, _time_and_mass, log=lines.append, runs_dir=tmp_path / "runs")
+    assert len(ran) == 1 and any("is unreadable" in line for line in lines)  # a spoilt file is run again
+
+
+def _other_sampler(sim, fields, cells, cfg):
+    return dict(other=float(sim.time))

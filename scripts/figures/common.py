@@ -26,8 +26,12 @@ from __future__ import annotations
 
 import argparse
 import csv
+import hashlib
+import inspect
+import json
 import math
 import os
+import pickle
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -76,6 +80,9 @@ def parser(description: str) -> argparse.ArgumentParser:
                    help="blow-up bound on phi (default MODEL.md's 1.5; the relaxation at gamma = 0.01 overshoots it, "
                         "docs/FIGURES.md)")
     p.add_argument("--jobs", type=int, default=1, help="runs in parallel (processes); 1 = in this process")
+    p.add_argument("--runs-dir", default=None,
+                   help="keep each finished run in this folder and reuse the ones already there, so that a sweep cut "
+                        "short goes on where it stopped (default: keep nothing)")
     p.add_argument("--seed", type=int, default=1, help="seed of replica 0 (replica r uses seed + r)")
     p.add_argument("--lattice", type=int, default=None,
                    help="lattice side L (default by size); the cell count follows at the size's packing, "
@@ -119,7 +126,7 @@ def settings(args, overrides: dict | None = None, options: tuple = ()) -> dict:
         s["N"] = round(s["N"] * (args.lattice / s["L"]) ** 2)
         s["L"] = args.lattice
     s.update(mu=args.mu, phi_max=args.phi_max, size=args.size, device=args.device, j_factor=args.j_factor,
-             seed=args.seed, jobs=args.jobs, out=args.out)
+             seed=args.seed, jobs=args.jobs, out=args.out, runs_dir=args.runs_dir)
     return s
 
 
@@ -209,14 +216,48 @@ def in_processes(fn, items: list, jobs: int = 1):
         yield from pool.map(fn, items)
 
 
-def run_sweep(configs, sampler, jobs: int = 1, log=print):
+def run_sweep(configs, sampler, jobs: int = 1, log=print, runs_dir=None):
     """Run every configuration (in ``jobs`` processes when > 1), logging each as it comes in, so that a long
-    sweep shows its progress; results in the same order."""
-    t0, out = time.time(), []
-    for i, r in enumerate(in_processes(run_one, [(c, sampler) for c in configs], jobs)):
-        out.append(r)
+    sweep shows its progress; results in the same order. With ``runs_dir`` each run is kept there as it finishes
+    (under a key of its configuration and sampler), and the runs already kept are read back instead of rerun."""
+    t0, out = time.time(), [None] * len(configs)
+    paths = [None] * len(configs)
+    if runs_dir is not None:
+        Path(runs_dir).mkdir(parents=True, exist_ok=True)
+        paths = [Path(runs_dir) / f"{_run_key(c, sampler)}.pkl" for c in configs]
+        for i, path in enumerate(paths):
+            if path.exists():
+                try:
+                    with open(path, "rb") as f:
+                        out[i] = pickle.load(f)
+                except (pickle.UnpicklingError, EOFError, AttributeError, ValueError) as e:
+                    log(f"[{i + 1}/{len(configs)}] {path} is unreadable ({type(e).__name__}); running it again")
+                    continue
+                _log_run(log, i, len(configs), out[i], t0, f"kept in {runs_dir}")
+    todo = [i for i, r in enumerate(out) if r is None]
+    for i, r in zip(todo, in_processes(_run_and_keep, [(configs[i], sampler, paths[i]) for i in todo], jobs)):
+        out[i] = r
         _log_run(log, i, len(configs), r, t0)
     return out
+
+
+def _run_key(cfg: dict, sampler) -> str:
+    """The configuration and the sampler's file and name: figures that share settings keep apart runs."""
+    target = sampler if inspect.isfunction(sampler) else type(sampler)
+    name = f"{Path(inspect.getfile(target)).name}:{target.__qualname__}"
+    return hashlib.sha256((json.dumps(cfg, sort_keys=True, default=str) + name).encode()).hexdigest()[:20]
+
+
+def _run_and_keep(job):
+    """``run_one``, then the result written to ``path`` (whole or not at all) when one is given."""
+    cfg, sampler, path = job
+    r = run_one((cfg, sampler))
+    if path is not None:
+        tmp = path.with_suffix(".tmp")
+        with open(tmp, "wb") as f:
+            pickle.dump(r, f)
+        os.replace(tmp, path)
+    return r
 
 
 def started(results: list[dict]) -> list[dict]:
@@ -224,11 +265,12 @@ def started(results: list[dict]) -> list[dict]:
     return [r for r in results if r["samples"]]
 
 
-def _log_run(log, i, n, r, t0):
+def _log_run(log, i, n, r, t0, source=None):
     m = r["cfg"]["model"]
     t_end = f"{r['t'][-1]:.0f}" if len(r["t"]) else "-"
+    timing = source or f"{r['wall']:.1f} s; {time.time() - t0:.0f} s total"
     log(f"[{i + 1}/{n}] zeta={m['zeta']:+.3g} gamma={m['gamma']:g} K={m['K']:g} J={m['J']:g} "
-        f"seed={r['cfg']['seed']}: t_end={t_end} {r['status']} ({r['wall']:.1f} s; {time.time() - t0:.0f} s total)")
+        f"seed={r['cfg']['seed']}: t_end={t_end} {r['status']} ({timing})")
 
 
 def mean_std(values):

@@ -50,7 +50,7 @@ def main(argv=None):
     s_c = dict(s, t_run=s["onset_t_run"])
     runs_c = [common.make_config(s_c, r, zeta=sign * a, gamma=0.1)
               for a in s["zetas_c"] for sign in (+1, -1) for r in range(s["replicas"])]
-    res = common.run_sweep(runs_b + runs_c, _Sampler(), s["jobs"])
+    res = common.run_sweep(runs_b + runs_c, _Sampler(), s["jobs"], runs_dir=s["runs_dir"])
     res_b, res_c = common.started(res[:len(runs_b)]), common.started(res[len(runs_b):])
 
     rows = []

@@ -105,7 +105,7 @@ def main(argv=None):
                for (k, j) in pairs for z in (f * zeta_c_linear(k, j) for f in s["zeta_c_multiples"])
                for r in range(s["replicas"])]
               if "b" in args.panels else [])
-    res = common.run_sweep(runs_a + runs_c, sample, s["jobs"])
+    res = common.run_sweep(runs_a + runs_c, sample, s["jobs"], runs_dir=s["runs_dir"])
     res_a, res_c = common.started(res[:len(runs_a)]), common.started(res[len(runs_a):])
 
     rows = []

@@ -105,7 +105,7 @@ def main(argv=None):
     zmax, gref = max(s["zetas"]), max(s["gammas"])
     for c in configs:  # panel (e)'s runs; the window averages cost most of a sample, so only they take them
         c["average_fields"] = c["model"]["zeta"] == zmax and c["model"]["gamma"] == gref
-    res = common.started(common.run_sweep(configs, sample, s["jobs"]))
+    res = common.started(common.run_sweep(configs, sample, s["jobs"], runs_dir=s["runs_dir"]))
 
     rows, msds, summary = [], {}, []
     for row, msd in common.in_processes(analyse, res, s["jobs"]):  # the tracking: minutes, serially, at the paper size

@@ -47,7 +47,7 @@ def main(argv=None):
     out = common.outdir(s)
     print(common.describe(s))
     configs = common.sweep_configs(s)
-    res = common.started(common.run_sweep(configs, sample, s["jobs"]))
+    res = common.started(common.run_sweep(configs, sample, s["jobs"], runs_dir=s["runs_dir"]))
 
     rows, hists = [], {}
     for r in res:

@@ -50,7 +50,7 @@ def main(argv=None):
         m = c["model"]
         c["keep_cells"] = (c["replica"] == 0 and m["zeta"] in (zmin, zmax) and m["gamma"] == s["gammas"][0]
                            and s["N"] * s["L"] ** 2 <= 2e7)
-    res = common.started(common.run_sweep(configs, sample, s["jobs"]))
+    res = common.started(common.run_sweep(configs, sample, s["jobs"], runs_dir=s["runs_dir"]))
 
     rows, series, areas = [], {}, {}
     R = common.BASE_MODEL["R"]
