@@ -48,8 +48,9 @@ def main():
     for w in (12, 24):
         rw = dict(r, samples=[dict(b=x[f"b{w}"], s=x[f"s{w}"], n_defects=x[f"n{w}"]) for x in r["samples"]])
         b = [x[f"b{w}"] for x in r["samples"]]
-        print(f"  width {w}: sigma = {fig4.growth_rate(rw):+.3e}; b at t = 0, 600, 1000, 2000: "
-              + " ".join(f"{b[int(np.argmin(abs(t - tt)))]:.3g}" for tt in (0, 600, 1000, 2000)))
+        marks = (0.0, 0.3 * a.t_run, 0.5 * a.t_run, a.t_run)
+        print(f"  width {w}: sigma = {fig4.growth_rate(rw):+.3e}; b at t = {', '.join(f'{m:g}' for m in marks)}: "
+              + " ".join(f"{b[int(np.argmin(abs(t - tt)))]:.3g}" for tt in marks))
 
 
 if __name__ == "__main__":
