@@ -231,7 +231,7 @@ def test_a_sweep_with_a_runs_dir_reads_back_what_it_kept_and_runs_only_the_rest(
                                                          "--sample-every", "1"]))
     configs = [common.make_config(s, r, zeta=z) for z, r in ((0.01, 0), (-0.01, 1))]
     first = common.run_sweep(configs, _time_and_mass, log=lambda m: None, runs_dir=tmp_path / "runs")
-    assert len(list((tmp_path / "runs").glob("*.pkl"))) == 2 and not list((tmp_path / "runs").glob("*.tmp"))
+    assert sorted(f.suffix for f in (tmp_path / "runs").iterdir()) == [".pkl", ".pkl"]  # nothing half-written left
     ran = []
     real = common.run_one
     monkeypatch.setattr(common, "run_one", lambda job: ran.append(job[0]) or real(job))

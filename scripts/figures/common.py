@@ -30,7 +30,6 @@ import hashlib
 import inspect
 import json
 import math
-import os
 import pickle
 import sys
 import time
@@ -250,13 +249,12 @@ def _run_key(cfg: dict, sampler) -> str:
 
 def _run_and_keep(job):
     """``run_one``, then the result written to ``path`` (whole or not at all) when one is given."""
+    from warpcell.chunk_files import replace_file
+
     cfg, sampler, path = job
     r = run_one((cfg, sampler))
     if path is not None:
-        tmp = path.with_suffix(".tmp")
-        with open(tmp, "wb") as f:
-            pickle.dump(r, f)
-        os.replace(tmp, path)
+        replace_file(str(path), pickle.dumps(r))
     return r
 
 

@@ -108,7 +108,8 @@ def main(argv=None):
     res = common.started(common.run_sweep(configs, sample, s["jobs"], runs_dir=s["runs_dir"]))
 
     rows, msds, summary = [], {}, []
-    for row, msd in common.in_processes(analyse, res, s["jobs"]):  # the tracking: minutes, serially, at the paper size
+    runs = [{k: r[k] for k in ("cfg", "t", "samples", "status")} for r in res]  # not the final fields: unused here
+    for row, msd in common.in_processes(analyse, runs, s["jobs"]):  # the tracking: minutes, serially, at the paper size
         summary.append(row)
         rows.append(dict(panel="run", **row))
         msds[(row["zeta"], row["gamma"], row["replica"])] = msd
