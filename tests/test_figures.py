@@ -34,7 +34,7 @@ CASES = {
                                  "growth_rate", "zeta_c", "status"],
                                 ["zeta", "K", "J", "bend_end", "splay_end"], ("panel", "a")),
     "fig5_defects": (["panel", "zeta", "gamma", "replica", "t_end", "v_rms", "rate", "rate_scaled", "density",
-                      "density_R2", "speed_plus_over_vrms", "speed_minus_over_vrms", "alpha_plus", "alpha_minus",
+                      "density_R2", "rate_of_ceiling", "speed_plus_over_vrms", "speed_minus_over_vrms", "alpha_plus", "alpha_minus",
                       "n_tracks_plus", "n_tracks_minus", "status"], ["zeta", "gamma", "t_end", "v_rms"],
                      ("panel", "run")),
     "fig6_flow": (["zeta", "gamma", "replica", "t_end", "v_rms", "v_sum", "vorticity_length", "div_abs",
@@ -254,3 +254,29 @@ def test_a_sweep_with_a_runs_dir_reads_back_what_it_kept_and_runs_only_the_rest(
 
 def _other_sampler(sim, fields, cells, cfg):
     return dict(other=float(sim.time))
+
+
+def test_fig5_rate_of_ceiling_is_one_when_every_pair_lives_one_sample_and_zero_when_none_is_made():
+    import numpy as np
+
+    mod = _load("fig5_defects")
+    rng = np.random.default_rng(3)
+    L, n, every = 200, 20, 2.0
+    t = every * np.arange(60)
+
+    def run(fresh):
+        xy = rng.uniform(0, L, (n, 2))
+        samples = []
+        for _ in t:
+            if fresh:  # all defects replaced by ones far from every old one: each lives one sample
+                xy = (xy + L / 2 + rng.uniform(-1, 1, (n, 2))) % L
+            samples.append(dict(x=xy[:, 0].copy(), y=xy[:, 1].copy(), charge=np.repeat([0.5, -0.5], n // 2),
+                                vrms=1.0))
+        cfg = dict(L=L, replica=0, model=dict(zeta=0.1, gamma=0.1, R=8.0, K=2e-5))
+        return mod.analyse(dict(cfg=cfg, t=t, samples=samples, status="ok"))[0]
+
+    fresh, still = run(True), run(False)
+    # 59 of the 60 samples bring n new defects, n/2 pairs; the ceiling counts all 60
+    assert abs(fresh["rate_of_ceiling"] - 1.0) < 0.03, fresh["rate_of_ceiling"]
+    assert still["rate_of_ceiling"] == 0.0 and still["rate"] == 0.0
+    assert math.isnan(still["alpha_plus"])  # defects that never move have no exponent, and the row is still made
