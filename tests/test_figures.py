@@ -34,8 +34,8 @@ CASES = {
                                  "growth_rate", "zeta_c", "status"],
                                 ["zeta", "K", "J", "bend_end", "splay_end"], ("panel", "a")),
     "fig5_defects": (["panel", "zeta", "gamma", "replica", "t_end", "v_rms", "rate", "rate_scaled", "density",
-                      "density_R2", "rate_of_ceiling", "speed_plus_over_vrms", "speed_minus_over_vrms", "alpha_plus", "alpha_minus",
-                      "n_tracks_plus", "n_tracks_minus", "status"], ["zeta", "gamma", "t_end", "v_rms"],
+                      "density_R2", "rate_of_ceiling", "speed_plus_over_vrms", "speed_minus_over_vrms", "alpha_plus",
+                      "alpha_minus", "n_tracks_plus", "n_tracks_minus", "status"], ["zeta", "gamma", "t_end", "v_rms"],
                      ("panel", "run")),
     "fig6_flow": (["zeta", "gamma", "replica", "t_end", "v_rms", "v_sum", "vorticity_length", "div_abs",
                    "div_over_vrms_R", "vortex_count", "status"],
@@ -216,12 +216,18 @@ def test_fig5_averages_fields_around_defects_only_in_panel_e_s_runs(monkeypatch,
     y, x = np.mgrid[0:48, 0:48].astype(float)
     theta = 0.5 * np.arctan2(y - 23.5, x - 11.5) - 0.5 * np.arctan2(y - 23.5, x - 35.5)  # a +½ and a -½
     fields = dict(Qxx=np.cos(2 * theta), Qxy=np.sin(2 * theta), vx=np.ones((48, 48)), vy=np.zeros((48, 48)))
-    cfg = dict(width=1, L=48)
-    plain = mod.sample(None, fields, None, dict(cfg, average_fields=False))
-    full = mod.sample(None, fields, None, dict(cfg, average_fields=True))
+    cfg = dict(width=1, L=48, sample_every=2.0)
+
+    class At:
+        def __init__(self, time):
+            self.time = time
+
+    plain = mod.sample(At(20.0), fields, None, dict(cfg, average_fields=False))
+    full = mod.sample(At(20.0), fields, None, dict(cfg, average_fields=True))
+    between = mod.sample(At(22.0), fields, None, dict(cfg, average_fields=True))  # averages every 10 units only
     assert sorted(plain["charge"]) == [-0.5, 0.5] and "plus" not in plain and "minus" not in plain
-    assert full["plus"][0] == 1 and full["minus"][0] == 1
-    assert all(np.array_equal(plain[k], full[k]) for k in ("x", "y", "charge"))
+    assert full["plus"][0] == 1 and full["minus"][0] == 1 and "plus" not in between
+    assert all(np.array_equal(plain[k], full[k]) and np.array_equal(plain[k], between[k]) for k in ("x", "y", "charge"))
 
 
 def test_a_sweep_with_a_runs_dir_reads_back_what_it_kept_and_runs_only_the_rest(tmp_path, monkeypatch):

@@ -4,7 +4,7 @@
 dotted contractile); (b) mean defect speed / mean v_rms for +1/2 and -1/2; (c) MSD from creation
 (/R^2) against time since creation (x R K) at the largest |zeta|; (d) diffusion exponent
 against |zeta|; (e) flow and director averaged around +1/2 and -1/2 defects (extensile, largest
-|zeta|, gamma = 0.1). Defects come from Q coarse-grained over ``width`` nodes, sampled every
+|zeta|, gamma = 0.1; every 10 time units). Defects come from Q coarse-grained over ``width`` nodes, sampled every
 ``sample_every``; tracks link them by the periodic minimum image (max step 6 nodes). Rates and
 densities count only the part of each run after its first defect. Rescaled columns: rate x R/K
 (per R^2 of area and per 1/(R K) of time), density x R^2. ``rate_of_ceiling`` is the rate over the
@@ -34,6 +34,13 @@ OVERRIDES = {
                   gammas=[0.01, 0.05, 0.1]),
 }
 MAX_STEP = 6.0
+AVERAGE_EVERY = 10.0  # time units between panel (e)'s window averages, which cost most of a sample
+
+
+def _averages_due(t, cfg):
+    """Panel (e)'s runs average at most every AVERAGE_EVERY: at each sample of 2, a paper-size run would take 830 s."""
+    every = max(AVERAGE_EVERY, cfg["sample_every"])
+    return bool(cfg.get("average_fields")) and abs(t / every - round(t / every)) < 1e-3
 
 
 def sample(sim, fields, cells, cfg):
@@ -41,7 +48,7 @@ def sample(sim, fields, cells, cfg):
     found = wa.defects(Qxx, Qxy, cfg["width"])
     out = dict(x=np.asarray(found.x), y=np.asarray(found.y), charge=np.asarray(found.charge),
                vrms=wa.v_rms(vx, vy))
-    if cfg.get("average_fields"):  # panel (e)'s runs only
+    if _averages_due(sim.time, cfg):  # panel (e)'s runs only
         hw = min(24, cfg["L"] // 4)
         for q, key in ((0.5, "plus"), (-0.5, "minus")):
             avg = wa.defect_averaged_fields(found, vx, vy, Qxx, Qxy, hw, charge=q)
