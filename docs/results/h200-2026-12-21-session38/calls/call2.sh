@@ -1,5 +1,5 @@
 # Fig. 7 at mu = 10 (the paper's scene), then Fig. 4b's passive drift over seeds
-source gpu38/prelude.sh
+source docs/results/h200-2026-12-21-session38/calls/prelude.sh
 nvidia-smi --query-gpu=name,memory.total,driver_version,clocks.max.sm --format=csv > /tmp/res/gpu.txt
 git log -1 --format=%h > /tmp/res/tree.txt 2>/dev/null || true
 mkdir -p /tmp/res/fig7
