@@ -4,10 +4,14 @@ For each method (integrator heun|euler x stencil 5pt|9pt; RKL2 with 5 stages in 
 time T (default 100 time units, but at least 200 steps) is either *stable* (it reaches T without ``StabilityError``) or *unstable*
 (the detector fires).  Starting from a stable step (0.3 x the estimate 1/(8 gamma lambda) of MODEL.md §6,
 which must pass; if it does not, the point is rerun at 0.05 x the estimate and reported as a
-"physical" failure -- the parameters do not keep the cells intact -- if that fails too, and skipped), dt grows by
+"physical" failure -- the parameters do not keep the cells intact -- if that fails too, and skipped; if the small
+step runs, the limit is bisected between the two), dt grows by
 1.5x until a run fails, then the bracket [stable, unstable] is bisected (geometric mean) to a relative
 width ``--rtol``.  The result dt_c is the largest step *found* stable.  Monotonicity is then checked:
 runs at 0.5, 0.7, 0.9 dt_c must be stable and at 1.1, 1.3, 2 dt_c unstable (column ``monotone``).
+
+Sweeps: gamma_lambda, mu and kappa (passive); zeta (the tissue active, gamma = 0.05, mu = 10, the scenes' K and J);
+zeta_gamma0.01 (the same with gamma = 0.01 and phi_max = 2.5, Heun only, where the flow sets the limit).
 
 Scenes (both start from sharp discs, so every lattice mode is seeded at O(1), as in a real relaxation):
   lone   - one cell, a sharp disc of radius R on a 64 x 64 periodic lattice;
@@ -49,6 +53,9 @@ KAPPAS = [0.05, 0.2, 0.5, 1.0, 2.0]
 # as in the paper preset (mu = 3 dissolves active cells at zeta = 0.02, warpcell/scenes/bend.toml).
 ZETAS = [-0.08, -0.05, -0.02, -0.01, 0.01, 0.02, 0.05, 0.08]
 ACTIVE = {"mu": 10.0, "K": 2e-5, "J": 4e-3}
+# gamma = 0.01 (Figs 5-7): its diffusive limit is 5 x gamma = 0.05's, so the active flow's own limit shows; phi may
+# pass 1.5 there without a blow-up (docs/FIGURES.md), so the range check is widened as the figure scripts widen it
+LOW_GAMMA = {"gamma": 0.01, "phi_max": 2.5}
 
 
 def disc(L: int, centre, radius: float) -> np.ndarray:
@@ -111,17 +118,19 @@ def find_limit(scene, params, integrator, stencil, dtype, T, rtol, device="cpu")
     lo = 0.3 * est
     ok, msg = run_once(scene, p, lo, T, dtype, device)
     runs += 1
+    hi, hi_msg = None, ""
     if not ok:
         # physical or numerical?  The same scene at a 6x smaller step: if it fails too, the parameters do not
-        # keep the cells intact (MODEL.md §7) and there is no time-step limit to measure.
+        # keep the cells intact (MODEL.md §7) and there is no time-step limit to measure; if it runs, the limit
+        # lies between the two (an active flow's, far below the diffusive estimate) and is bisected there.
         ok_small, _ = run_once(scene, p, 0.05 * est, T, dtype, device, min_steps=0)
         runs += 1
-        kind = "numerical" if ok_small else "physical"
-        row.update(dt_c=float("nan"), dt_hi=float("nan"), ratio_est=float("nan"), ratio_lin=float("nan"),
-                   cause_hi=f"baseline_failed({kind}):" + cause(msg), monotone="", runs=runs,
-                   seconds=round(time.perf_counter() - t0, 2), message=msg[:160])
-        return row
-    hi, hi_msg = None, ""
+        if not ok_small:
+            row.update(dt_c=float("nan"), dt_hi=float("nan"), ratio_est=float("nan"), ratio_lin=float("nan"),
+                       cause_hi="baseline_failed(physical):" + cause(msg), monotone="", runs=runs,
+                       seconds=round(time.perf_counter() - t0, 2), message=msg[:160])
+            return row
+        lo, hi, hi_msg = 0.05 * est, lo, msg
     x = lo
     while hi is None:
         x *= 1.5
@@ -190,6 +199,9 @@ def jobs(quick: bool, dtype: str, T: float, rtol: float):
         out.append(("kappa", "tissue", {**BASE, "kappa": kappa}, integ, st, dtype, T, rtol))
     for (integ, st), zeta in itertools.product(METHODS[:2] + [("rkl2", "5pt")], ZETAS):  # active flow is in tissues
         out.append(("zeta", "tissue", {**BASE, **ACTIVE, "zeta": zeta}, integ, st, dtype, T, rtol))
+    for zeta in [0.0] + ZETAS:  # Heun, the figure scripts' method, at the figures' weakest tension
+        out.append(("zeta_gamma0.01", "tissue", {**BASE, **ACTIVE, **LOW_GAMMA, "zeta": zeta}, "heun", "5pt", dtype, T,
+                    rtol))
     return out
 
 
@@ -229,17 +241,22 @@ def plot(rows, path):
     ax.set(xscale="log", yscale="log", xlabel="γλ", ylabel="largest stable Δt",
            title="Δt_c vs γλ (μ = 3; 10 at γ = 0.1); Euler ≈ Heun")
     ax.legend(fontsize=6, ncol=2)
-    for ax, sweep, key in ((axes[1], "mu", "mu"), (axes[2], "kappa", "kappa"), (axes[3], "zeta", "zeta")):
-        for (scene, integ, st) in sorted({(r["scene"], r["integrator"], r["stencil"]) for r in rows if r["sweep"] == sweep}):
-            sel = sorted((r for r in rows if r["sweep"] == sweep and r["scene"] == scene and r["integrator"] == integ
-                          and r["stencil"] == st and np.isfinite(r["dt_c"])), key=lambda r: r[key])
-            if sel:
-                ax.plot([r[key] for r in sel], [r["dt_c"] for r in sel], "-", marker=markers[scene],
-                        color=colours[(integ, st)], label=f"{integ} {st} {scene}")
+    for ax, sweeps, key in ((axes[1], ("mu",), "mu"), (axes[2], ("kappa",), "kappa"),
+                            (axes[3], ("zeta", "zeta_gamma0.01"), "zeta")):
+        for sweep in sweeps:
+            for (scene, integ, st) in sorted({(r["scene"], r["integrator"], r["stencil"]) for r in rows
+                                              if r["sweep"] == sweep}):
+                sel = sorted((r for r in rows if r["sweep"] == sweep and r["scene"] == scene and r["integrator"] == integ
+                              and r["stencil"] == st and np.isfinite(r["dt_c"])), key=lambda r: r[key])
+                low = sweep == "zeta_gamma0.01"
+                if sel:
+                    ax.plot([r[key] for r in sel], [r["dt_c"] for r in sel], "--" if low else "-",
+                            marker=markers[scene], color=colours[(integ, st)],
+                            label=f"{integ} {st} {scene}" + (", γ = 0.01" if low else ""))
         ax.axhline(1 / (8 * 0.05 * 4), color="k", ls="--", lw=1, label="1/(8γλ)")
         symbol = {"mu": "μ", "kappa": "κ", "zeta": "ζ"}[key]
         ax.set(xscale="linear" if key == "zeta" else "log", yscale="log", xlabel=symbol, ylabel="largest stable Δt",
-               title=f"Δt_c vs {symbol} at γ = 0.05, λ = 4" + (", μ = 10" if key == "zeta" else ""))
+               title=f"Δt_c vs {symbol} at γ = 0.05, λ = 4" if key != "zeta" else "Δt_c vs ζ, λ = 4, μ = 10: γ = 0.05, dashed 0.01")
         ax.legend(fontsize=7)
     from matplotlib.ticker import NullFormatter
 

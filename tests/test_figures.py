@@ -286,3 +286,17 @@ def test_fig5_rate_of_ceiling_is_one_when_every_pair_lives_one_sample_and_zero_w
     assert abs(fresh["rate_of_ceiling"] - 1.0) < 0.03, fresh["rate_of_ceiling"]
     assert still["rate_of_ceiling"] == 0.0 and still["rate"] == 0.0
     assert math.isnan(still["alpha_plus"])  # defects that never move have no exponent, and the row is still made
+
+
+def test_dt_option_reaches_the_run_and_must_divide_the_sampling_interval():
+    import common
+
+    args = common.parser("x").parse_args(["--size", "tiny", "--dt", "0.1", "--t-relax", "1"])
+    s = common.settings(args)
+    sim = common.build(common.make_config(s, 0, zeta=0.01))
+    assert sim.numerics.dt == pytest.approx(0.1) and "dt=0.1 heun" in common.describe(s)
+    default = common.settings(common.parser("x").parse_args(["--size", "tiny"]))
+    assert default["dt"] == 0.2
+    for bad in ("0.15", "0", "-0.1"):  # tiny samples every 5: 0.15 leaves a part step
+        with pytest.raises(SystemExit, match=f"--dt {float(bad):g} must be positive and divide"):
+            common.settings(common.parser("x").parse_args(["--size", "tiny", "--dt", bad]))

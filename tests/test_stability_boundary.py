@@ -198,3 +198,23 @@ def test_activity_costs_euler_stability_not_heun():
     with pytest.raises(StabilityError):
         active_tissue(0.45, "euler").step(n_steps(0.45))
     tissue(0.45, "float64", mu=10.0, integrator="euler").step(n_steps(0.45))
+
+
+# At gamma = 0.01 (Figs 5-7) the diffusive limit is 2.5 in this tissue, and the active flow's own limit shows:
+# scripts/stability_map.py's sweep=zeta_gamma0.01 rows (2026-12-21, float64, phi_max = 2.5 as the figure scripts set
+# it for gamma = 0.01) have Heun at 2.50 passive, 1.52-1.67 at |zeta| = 0.02 and 0.4433 at zeta = 0.08, below the
+# 0.6015 that gamma = 0.05 keeps there.
+LOW_GAMMA_ACTIVE_DT_C = 0.4433
+
+
+def test_at_weak_tension_the_active_flow_sets_heun_s_limit():
+    def run(dt, zeta):
+        sim = tissue(dt, "float64", mu=10.0, gamma=0.01, phi_max=2.5, zeta=zeta, K=2e-5, J=4e-3)
+        sim.step(n_steps(dt))
+        return sim
+
+    dt_c = LOW_GAMMA_ACTIVE_DT_C
+    assert np.all(np.isfinite(run(0.9 * dt_c, 0.08).cell_fields()))
+    with pytest.raises(StabilityError):
+        run(1.1 * dt_c, 0.08)
+    assert np.all(np.isfinite(run(1.1 * dt_c, 0.0).cell_fields()))  # without activity the same step runs

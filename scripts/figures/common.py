@@ -14,11 +14,11 @@ Sizes (``--size``):
          scene; meant for a GPU (--device cuda). Its patch is the paper preset's (49): over 15 000
          time units the automatic 41 loses runs to cells that stretch to its edge (docs/VALIDATION.md).
 
-Parameters: the paper's list with the departures of the shipped presets (MODEL.md §7):
-R = 8, lambda = 4, mu = 10 (``--mu``; the presets' mu = 3 lets cells dissolve within a few
-hundred time units at |zeta| = 0.02 on the small lattice, and cannot hold gamma = 0.1; MODEL.md
-§7: mu = 10 holds them), kappa = 0.2, xi = 1, K = 2e-5, dt = 0.2, Heun, float32. J = 4e-3 x ``--j-factor``: factor 1
-(default) is the paper's printed J in MODEL.md §2's units; factor 5 is what the code behind the
+Parameters: the paper's list with the departures of the shipped presets (MODEL.md §7): R = 8, lambda
+= 4, mu = 10 (``--mu``; the presets' mu = 3 lets cells dissolve within a few hundred time units at
+|zeta| = 0.02 on the small lattice, and cannot hold gamma = 0.1; MODEL.md §7: mu = 10 holds them),
+kappa = 0.2, xi = 1, K = 2e-5, dt = 0.2 (``--dt``), Heun, float32. J = 4e-3 x ``--j-factor``: factor
+1 (default) is the paper's printed J in MODEL.md §2's units; factor 5 is what the code behind the
 paper effectively used (MODEL.md §9: its J term lacks the dt factor).
 """
 
@@ -75,6 +75,8 @@ def parser(description: str) -> argparse.ArgumentParser:
     p.add_argument("--j-factor", type=float, default=1.0,
                    help="J = 4e-3 x this (1: the paper's printed J; 5: the effective J of the code behind the paper)")
     p.add_argument("--mu", type=float, default=10.0, help="area stiffness mu (default 10; the presets use 3)")
+    p.add_argument("--dt", type=float, default=0.2,
+                   help="Heun time step (default 0.2; at gamma = 0.01 the active flow sets the limit, docs/FIGURES.md)")
     p.add_argument("--phi-max", type=float, default=None,
                    help="blow-up bound on phi (default MODEL.md's 1.5; the relaxation at gamma = 0.01 overshoots it, "
                         "docs/FIGURES.md)")
@@ -124,7 +126,11 @@ def settings(args, overrides: dict | None = None, options: tuple = ()) -> dict:
                              "use a lattice that holds a few cells")
         s["N"] = round(s["N"] * (args.lattice / s["L"]) ** 2)
         s["L"] = args.lattice
-    s.update(mu=args.mu, phi_max=args.phi_max, size=args.size, device=args.device, j_factor=args.j_factor,
+    steps = s["sample_every"] / args.dt if args.dt > 0 else 0.0
+    if steps < 1 or abs(steps - round(steps)) > 1e-6:
+        raise SystemExit(f"error: --dt {args.dt:g} must be positive and divide the sampling interval "
+                         f"{s['sample_every']:g} into whole steps; pick another --dt or --sample-every")
+    s.update(dt=args.dt, mu=args.mu, phi_max=args.phi_max, size=args.size, device=args.device, j_factor=args.j_factor,
              seed=args.seed, jobs=args.jobs, out=args.out, runs_dir=args.runs_dir)
     return s
 
@@ -136,8 +142,8 @@ def make_config(s: dict, replica: int, **model) -> dict:
     m["mu"] = s["mu"]
     m.update(model)
     return dict(L=s["L"], N=s["N"], t_relax=s["t_relax"], t_run=s["t_run"], sample_every=s["sample_every"],
-                width=s["width"], patch=s["patch"], phi_max=s["phi_max"], device=s["device"], seed=s["seed"] + replica,
-                replica=replica, model=m)
+                dt=s["dt"], width=s["width"], patch=s["patch"], phi_max=s["phi_max"], device=s["device"],
+                seed=s["seed"] + replica, replica=replica, model=m)
 
 
 def sweep_configs(s: dict) -> list[dict]:
@@ -150,7 +156,7 @@ def build(cfg: dict):
     """Seeded, relaxed simulation of one configuration (clock at 0)."""
     from warpcell import Simulation
 
-    params = {**cfg["model"], "dt": 0.2, "integrator": "heun", "stencil": "5pt", "precision": "float32",
+    params = {**cfg["model"], "dt": cfg["dt"], "integrator": "heun", "stencil": "5pt", "precision": "float32",
               "check_every": 10, "patch": cfg["patch"]}
     if cfg.get("phi_max") is not None:
         params["phi_max"] = cfg["phi_max"]
@@ -313,7 +319,7 @@ def describe(s: dict) -> str:
             f"sample_every={s['sample_every']:g} width={s['width']} patch={s['patch'] or 'auto'} "
             f"replicas={s['replicas']} "
             f"J={J_PAPER * s['j_factor']:g} (j_factor={s['j_factor']:g}) device={s['device']}; "
-            f"mu={s['mu']:g} R=8 lambda=4 kappa=0.2 xi=1 K=2e-5 dt=0.2 heun float32"
+            f"mu={s['mu']:g} R=8 lambda=4 kappa=0.2 xi=1 K=2e-5 dt={s['dt']:g} heun float32"
             + (f" phi_max={s['phi_max']:g}" if s.get("phi_max") is not None else ""))
 
 
