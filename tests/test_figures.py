@@ -34,8 +34,9 @@ CASES = {
                                  "growth_rate", "zeta_c", "status"],
                                 ["zeta", "K", "J", "bend_end", "splay_end"], ("panel", "a")),
     "fig5_defects": (["panel", "zeta", "gamma", "replica", "t_end", "v_rms", "rate", "rate_scaled", "density",
-                      "density_R2", "rate_of_ceiling", "speed_plus_over_vrms", "speed_minus_over_vrms", "alpha_plus",
-                      "alpha_minus", "n_tracks_plus", "n_tracks_minus", "status"], ["zeta", "gamma", "t_end", "v_rms"],
+                      "density_R2", "rate_over_ceiling", "speed_plus_over_vrms", "speed_minus_over_vrms",
+                      "alpha_plus", "alpha_minus", "n_tracks_plus", "n_tracks_minus", "status"],
+                     ["zeta", "gamma", "t_end", "v_rms"],
                      ("panel", "run")),
     "fig6_flow": (["zeta", "gamma", "replica", "t_end", "v_rms", "v_sum", "vorticity_length", "div_abs",
                    "div_over_vrms_R", "vortex_count", "status"],
@@ -262,7 +263,7 @@ def _other_sampler(sim, fields, cells, cfg):
     return dict(other=float(sim.time))
 
 
-def test_fig5_rate_of_ceiling_is_one_when_every_pair_lives_one_sample_and_zero_when_none_is_made():
+def test_fig5_rate_over_ceiling_is_one_when_every_pair_lives_one_sample_and_zero_when_none_is_made():
     import numpy as np
 
     mod = _load("fig5_defects")
@@ -283,8 +284,8 @@ def test_fig5_rate_of_ceiling_is_one_when_every_pair_lives_one_sample_and_zero_w
 
     fresh, still = run(True), run(False)
     # 59 of the 60 samples bring n new defects, n/2 pairs; the ceiling counts all 60
-    assert abs(fresh["rate_of_ceiling"] - 1.0) < 0.03, fresh["rate_of_ceiling"]
-    assert still["rate_of_ceiling"] == 0.0 and still["rate"] == 0.0
+    assert abs(fresh["rate_over_ceiling"] - 1.0) < 0.03, fresh["rate_over_ceiling"]
+    assert still["rate_over_ceiling"] == 0.0 and still["rate"] == 0.0
     assert math.isnan(still["alpha_plus"])  # defects that never move have no exponent, and the row is still made
 
 

@@ -7,7 +7,7 @@ against |zeta|; (e) flow and director averaged around +1/2 and -1/2 defects (ext
 |zeta|, gamma = 0.1; every 10 time units). Defects come from Q coarse-grained over ``width`` nodes, sampled every
 ``sample_every``; tracks link them by the periodic minimum image (max step 6 nodes). Rates and
 densities count only the part of each run after its first defect. Rescaled columns: rate x R/K
-(per R^2 of area and per 1/(R K) of time), density x R^2. ``rate_of_ceiling`` is the rate over the
+(per R^2 of area and per 1/(R K) of time), density x R^2. ``rate_over_ceiling`` is the rate over the
 most the sampling can show, density / (2 sample_every): near 1, pairs live less than a sample and
 the rate is the sampling's, not the model's (at the paper size, sample_every = 10 gave 0.7-0.9 at
 |zeta| >= 0.04; 2 gives 0.35 at 0.08).
@@ -75,8 +75,8 @@ def analyse(r):
     first = np.flatnonzero(n > 0)
     if first.size == 0 or first[0] >= len(t) - 2:
         res.update(t_first=np.nan, rate=np.nan, rate_scaled=np.nan, density=np.nan, density_R2=np.nan,
-                   rate_of_ceiling=np.nan, speed_plus_over_vrms=np.nan, speed_minus_over_vrms=np.nan, alpha_plus=np.nan,
-                   alpha_minus=np.nan, n_tracks_plus=0, n_tracks_minus=0)
+                   rate_over_ceiling=np.nan, speed_plus_over_vrms=np.nan, speed_minus_over_vrms=np.nan,
+                   alpha_plus=np.nan, alpha_minus=np.nan, n_tracks_plus=0, n_tracks_minus=0)
         return res, {}
     f0 = first[0]
     tracks = wa.track_defects(frames[f0:], (cfg["L"], cfg["L"]), MAX_STEP, times=t[f0:])
@@ -85,7 +85,7 @@ def analyse(r):
     # the most pair creations a sampling interval can show: every defect new at every sample
     ceiling = dens / (2.0 * float(np.mean(np.diff(t[f0:]))))
     res.update(t_first=float(t[f0]), rate=rate, rate_scaled=rate * m["R"] / m["K"], density=dens,
-               density_R2=dens * m["R"] ** 2, rate_of_ceiling=rate / ceiling if ceiling > 0 else np.nan)
+               density_R2=dens * m["R"] ** 2, rate_over_ceiling=rate / ceiling if ceiling > 0 else np.nan)
     msd = {}
     for q, key in ((0.5, "plus"), (-0.5, "minus")):
         mine = [tr for tr in tracks if tr.charge == q]
