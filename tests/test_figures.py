@@ -228,7 +228,8 @@ def test_fig5_averages_fields_around_defects_only_in_panel_e_s_runs(monkeypatch,
     between = mod.sample(At(22.0), fields, None, dict(cfg, average_fields=True))  # averages every 10 units only
     assert sorted(plain["charge"]) == [-0.5, 0.5] and "plus" not in plain and "minus" not in plain
     assert full["plus"][0] == 1 and full["minus"][0] == 1 and "plus" not in between
-    assert all(np.array_equal(plain[k], full[k]) and np.array_equal(plain[k], between[k]) for k in ("x", "y", "charge"))
+    for k in ("x", "y", "charge"):
+        assert np.array_equal(plain[k], full[k]) and np.array_equal(plain[k], between[k])
 
 
 def test_a_sweep_with_a_runs_dir_reads_back_what_it_kept_and_runs_only_the_rest(tmp_path, monkeypatch):

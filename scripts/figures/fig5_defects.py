@@ -38,7 +38,7 @@ AVERAGE_EVERY = 10.0  # time units between panel (e)'s window averages, which co
 
 
 def _averages_due(t, cfg):
-    """Panel (e)'s runs average at most every AVERAGE_EVERY: at each sample of 2, a paper-size run would take 830 s."""
+    """Panel (e)'s runs average at most every AVERAGE_EVERY: at each sample of 2, a paper-size run takes 830 s."""
     every = max(AVERAGE_EVERY, cfg["sample_every"])
     return bool(cfg.get("average_fields")) and abs(t / every - round(t / every)) < 1e-3
 
