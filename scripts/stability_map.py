@@ -244,11 +244,11 @@ def plot(rows, path):
     for ax, sweeps, key in ((axes[1], ("mu",), "mu"), (axes[2], ("kappa",), "kappa"),
                             (axes[3], ("zeta", "zeta_gamma0.01"), "zeta")):
         for sweep in sweeps:
+            low = sweep == "zeta_gamma0.01"
             for (scene, integ, st) in sorted({(r["scene"], r["integrator"], r["stencil"]) for r in rows
                                               if r["sweep"] == sweep}):
                 sel = sorted((r for r in rows if r["sweep"] == sweep and r["scene"] == scene and r["integrator"] == integ
                               and r["stencil"] == st and np.isfinite(r["dt_c"])), key=lambda r: r[key])
-                low = sweep == "zeta_gamma0.01"
                 if sel:
                     ax.plot([r[key] for r in sel], [r["dt_c"] for r in sel], "--" if low else "-",
                             marker=markers[scene], color=colours[(integ, st)],
