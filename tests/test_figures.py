@@ -217,7 +217,7 @@ def test_fig5_averages_fields_around_defects_only_in_panel_e_s_runs(monkeypatch,
     y, x = np.mgrid[0:48, 0:48].astype(float)
     theta = 0.5 * np.arctan2(y - 23.5, x - 11.5) - 0.5 * np.arctan2(y - 23.5, x - 35.5)  # a +½ and a -½
     fields = dict(Qxx=np.cos(2 * theta), Qxy=np.sin(2 * theta), vx=np.ones((48, 48)), vy=np.zeros((48, 48)))
-    cfg = dict(width=1, L=48, sample_every=2.0)
+    cfg = dict(width=1, L=48, sample_every=2.0, device="cpu")
 
     class At:
         def __init__(self, time):

@@ -10,22 +10,26 @@ densities count only the part of each run after its first defect. Rescaled colum
 (per R^2 of area and per 1/(R K) of time), density x R^2. ``rate_over_ceiling`` is the rate over the
 most the sampling can show, density / (2 sample_every): near 1, pairs live less than a sample and
 the rate is the sampling's, not the model's (at the paper size, sample_every = 10 gave 0.7-0.9 at
-|zeta| >= 0.04; 2 gives 0.35 at 0.08).
+|zeta| >= 0.04; 2 gives 0.35 at 0.08). On a GPU the defects of each sample are found on the device
+(``warpcell.analysis.defect_finder``): on the host they took 96 % of a paper-size run.
 
     PYTHONPATH=. python scripts/figures/fig5_defects.py --size small --out docs/figures
 """
 
 from __future__ import annotations
 
+import functools
 import sys
 from pathlib import Path
 
 import numpy as np
+import warp as wp
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import common  # noqa: E402
 
 from warpcell import analysis as wa  # noqa: E402
+from warpcell.analysis.defect_finder import DefectFinder  # noqa: E402
 
 OVERRIDES = {
     "tiny": dict(t_run=30.0, sample_every=3.0, zetas=[0.05], gammas=[0.1]),
@@ -43,9 +47,18 @@ def _averages_due(t, cfg):
     return bool(cfg.get("average_fields")) and abs(t / every - round(t / every)) < 1e-3
 
 
+@functools.cache
+def _defect_finder(shape, width, device):
+    """On a GPU the device finds the defects (29 ms a paper-size frame on the host, most of a run); on the CPU
+    numpy's FFTs beat Warp's serial CPU kernels. Both give the same defects (tests/test_defect_finder.py)."""
+    if wp.get_device(device).is_cuda:
+        return DefectFinder(shape, width, device)
+    return functools.partial(wa.defects, width=width)
+
+
 def sample(sim, fields, cells, cfg):
     Qxx, Qxy, vx, vy = fields["Qxx"], fields["Qxy"], fields["vx"], fields["vy"]
-    found = wa.defects(Qxx, Qxy, cfg["width"])
+    found = _defect_finder(Qxx.shape, cfg["width"], cfg["device"])(Qxx, Qxy)
     out = dict(x=np.asarray(found.x), y=np.asarray(found.y), charge=np.asarray(found.charge),
                vrms=wa.v_rms(vx, vy))
     if _averages_due(sim.time, cfg):  # panel (e)'s runs only
