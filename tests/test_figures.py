@@ -205,7 +205,7 @@ def test_fig5_averages_fields_around_defects_only_in_panel_e_s_runs(monkeypatch,
     class Captured(Exception):
         pass
 
-    def capture(configs, sampler, jobs=1, log=print, runs_dir=None):
+    def capture(configs, sampler, jobs=1, log=print, runs_dir=None, served_by=None):
         seen.extend(configs)
         raise Captured
 
@@ -258,6 +258,35 @@ def test_a_sweep_with_a_runs_dir_reads_back_what_it_kept_and_runs_only_the_rest(
     lines.clear()
     common.run_sweep(more, _time_and_mass, log=lines.append, runs_dir=tmp_path / "runs")
     assert len(ran) == 1 and any("is unreadable" in line for line in lines)  # a spoilt file is run again
+
+
+def test_a_kept_run_serves_a_configuration_it_was_declared_to_serve(tmp_path, monkeypatch):
+    """Fig. 5's case: a run kept with panel (e)'s averages serves the same run asked for without them."""
+    import common
+
+    s = common.settings(common.parser("x").parse_args(["--size", "tiny", "--t-relax", "1", "--t-run", "2",
+                                                         "--sample-every", "1"]))
+    with_extra = dict(common.make_config(s, 0, zeta=0.01), average_fields=True)
+    plain = dict(with_extra, average_fields=False)
+    first = common.run_sweep([with_extra], _time_and_mass, log=lambda m: None, runs_dir=tmp_path)
+    ran = []
+    real = common.run_one
+    monkeypatch.setattr(common, "run_one", lambda job: ran.append(job[0]) or real(job))
+
+    def served_by(c):
+        return [] if c["average_fields"] else [dict(c, average_fields=True)]
+
+    again = common.run_sweep([plain], _time_and_mass, log=lambda m: None, runs_dir=tmp_path, served_by=served_by)
+    assert ran == [] and again[0]["samples"] == first[0]["samples"]
+    assert again[0]["cfg"] == plain  # under the configuration asked for, not the kept one's
+    common.run_sweep([plain], _time_and_mass, log=lambda m: None, runs_dir=tmp_path)
+    assert ran == [plain]  # without served_by, only its own key counts
+    ran.clear()
+    common.run_sweep([with_extra], _time_and_mass, log=lambda m: None, runs_dir=tmp_path, served_by=served_by)
+    assert ran == []  # its own, kept at first
+    (tmp_path / f"{common._run_key(with_extra, _time_and_mass)}.pkl").unlink()
+    common.run_sweep([with_extra], _time_and_mass, log=lambda m: None, runs_dir=tmp_path, served_by=served_by)
+    assert ran == [with_extra]  # the plain run kept beside it does not serve a request for more
 
 
 def _other_sampler(sim, fields, cells, cfg):

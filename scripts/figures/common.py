@@ -221,24 +221,28 @@ def in_processes(fn, items: list, jobs: int = 1):
         yield from pool.map(fn, items)
 
 
-def run_sweep(configs, sampler, jobs: int = 1, log=print, runs_dir=None):
+def run_sweep(configs, sampler, jobs: int = 1, log=print, runs_dir=None, served_by=None):
     """Run every configuration (in ``jobs`` processes when > 1), logging each as it comes in, so that a long
     sweep shows its progress; results in the same order. With ``runs_dir`` each run is kept there as it finishes
-    (under a key of its configuration and sampler), and the runs already kept are read back instead of rerun."""
+    (under a key of its configuration and sampler), and the runs already kept are read back instead of rerun.
+    ``served_by(cfg)`` lists other configurations whose kept runs hold all that ``cfg``'s would (say, the same run
+    with extra samples); one of them is read back, under ``cfg``, when ``cfg``'s own was not kept."""
     t0, out = time.time(), [None] * len(configs)
     paths = [None] * len(configs)
     if runs_dir is not None:
         Path(runs_dir).mkdir(parents=True, exist_ok=True)
         paths = [Path(runs_dir) / f"{_run_key(c, sampler)}.pkl" for c in configs]
-        for i, path in enumerate(paths):
-            if path.exists():
-                try:
-                    with open(path, "rb") as f:
-                        out[i] = pickle.load(f)
-                except (pickle.UnpicklingError, EOFError, AttributeError, ValueError) as e:
-                    log(f"[{i + 1}/{len(configs)}] {path} is unreadable ({type(e).__name__}); running it again")
-                    continue
-                _log_run(log, i, len(configs), out[i], t0, f"kept in {runs_dir}")
+        for i, (cfg, path) in enumerate(zip(configs, paths)):
+            for kept in [path] + [Path(runs_dir) / f"{_run_key(c, sampler)}.pkl" for c in (served_by(cfg) if served_by else [])]:
+                if kept.exists():
+                    try:
+                        with open(kept, "rb") as f:
+                            out[i] = dict(pickle.load(f), cfg=cfg)
+                    except (pickle.UnpicklingError, EOFError, AttributeError, ValueError) as e:
+                        log(f"[{i + 1}/{len(configs)}] {kept} is unreadable ({type(e).__name__}); not using it")
+                        continue
+                    _log_run(log, i, len(configs), out[i], t0, f"kept in {runs_dir}")
+                    break
     todo = [i for i, r in enumerate(out) if r is None]
     for i, r in zip(todo, in_processes(_run_and_keep, [(configs[i], sampler, paths[i]) for i in todo], jobs)):
         out[i] = r

@@ -132,7 +132,9 @@ def main(argv=None):
     zmax, gref = max(s["zetas"]), max(s["gammas"])
     for c in configs:  # panel (e)'s runs; the window averages cost most of a sample, so only they take them
         c["average_fields"] = c["model"]["zeta"] == zmax and c["model"]["gamma"] == gref
-    res = common.started(common.run_sweep(configs, sample, s["jobs"], runs_dir=s["runs_dir"]))
+    # a kept run with panel (e)'s averages serves a sweep in which it is not panel (e)'s (another --zetas)
+    res = common.started(common.run_sweep(configs, sample, s["jobs"], runs_dir=s["runs_dir"], served_by=(
+        lambda c: [] if c["average_fields"] else [dict(c, average_fields=True)])))
 
     rows, msds, summary = [], {}, []
     runs = [{k: r[k] for k in ("cfg", "t", "samples", "status")} for r in res]  # not the final fields: unused here
