@@ -108,3 +108,19 @@ def test_weak_tension_overshoot_names_phi_max_not_dt(device):
     with pytest.raises(StabilityError, match=r"outside \[-0.5, 1.5\].*maybe not dt.*raise numerics.phi_max"):
         sim.relax(20.0)
     warpcell.Simulation.seeded(23, 64, 64, {**params, "phi_max": 2.5}, seed=1, device=device).relax(20.0)
+
+
+def test_an_active_overshoot_s_hint_warns_that_the_flow_lowers_the_limit():
+    """The overshoot hint judges dt against the diffusive limit; with activity at weak tension the flow's limit is
+    far below it (docs/ACCURACY.md §1), and the message must say so, for active scenes only."""
+    from warpcell.monitor import diagnose_health
+    from warpcell.parameters import ModelParameters, Numerics
+
+    health = np.array([[0.0, 0.0, 1.7, 0.0, 200.0]])  # finite, phi above 1.5 only, area in bounds
+    numerics = Numerics(dt=0.2)
+    for zeta, clause in ((0.08, True), (0.0, False)):
+        model = ModelParameters(R=8.0, lambda_=4.0, gamma=0.01, mu=10.0, kappa=0.2, zeta=zeta)
+        with pytest.raises(StabilityError, match="maybe not dt") as err:
+            diagnose_health(health, [model], [1], numerics, step=5, time=1.0)
+        assert ("the flow can set a far lower limit" in str(err.value)) == clause
+

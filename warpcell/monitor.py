@@ -30,8 +30,17 @@ def _overshoot_hint(model: ModelParameters, numerics: Numerics) -> str:
         f"likely cause: maybe not dt (= {numerics.dt:g}, under half the explicit limit "
         f"{_explicit_limit(model):.3g}): at gamma = {model.gamma:g} against mu = {model.mu:g} a compressed cell's phi "
         "can rise past 1 to meet the area term at any dt; if half the dt stops at the same time, raise "
-        "numerics.phi_max (e.g. 2.5), else reduce dt"
+        "numerics.phi_max (e.g. 2.5), else reduce dt" + _active_clause(model)
     )
+
+
+def _active_clause(model: ModelParameters) -> str:
+    # At weak tension the active flow, not the diffusion, sets the step's limit (docs/ACCURACY.md §1); there is no
+    # formula for it yet, so the hint quotes the measured case.
+    if model.zeta == 0:
+        return ""
+    return (f" (with activity, zeta = {model.zeta:g}, the flow can set a far lower limit at weak tension: Heun's is "
+            "0.44-0.48 at gamma = 0.01, |zeta| = 0.08, docs/ACCURACY.md §1)")
 
 
 def diagnose_health(health: np.ndarray, models: list[ModelParameters], sizes: list[int], numerics: Numerics,
