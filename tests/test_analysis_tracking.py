@@ -63,6 +63,27 @@ def test_ballistic_defects_have_exponent_two_and_known_speed():
     assert np.allclose(lag, t)
     assert diffusion_exponent(lag, msd) == pytest.approx(2.0, abs=1e-9)
     assert np.allclose(defect_speeds(tracks), 0.4)
+    assert np.allclose(defect_speeds(tracks, lag=2.0), 0.4)
+
+
+def test_a_lagged_speed_does_not_grow_with_the_sampling_where_the_path_length_does():
+    """Positions rounded to plaquette centres, as the finder reports them: the path length's speed grows as the
+    sampling goes from every 2 to every 0.25, and the speed over a lag of 4 stays within the rounding's 0.5/4."""
+    v, lag = 0.8, 4.0
+    path, lagged = {}, {}
+    for every in (2.0, 0.25):
+        t = np.arange(0.0, 200.0, every)
+        exact = np.column_stack([10.3 + v * t, 40.6 + 3.0 * np.sin(t / 7)])
+        tracks = track_defects(frames_from((np.floor(exact) + 0.5)[None], [0.5]), BOX, max_step=3.0, times=t)
+        assert len(tracks) == 1
+        k = round(lag / every)
+        true = np.mean(np.hypot(*(exact[k:] - exact[:-k]).T)) / lag
+        path[every], lagged[every] = defect_speeds(tracks)[0], defect_speeds(tracks, lag=lag)[0]
+        assert abs(lagged[every] - true) < 0.5 / lag
+    assert path[0.25] > 1.15 * path[2.0]  # the rounding's steps add path (1.19 here)
+    with pytest.raises(ValueError, match="not a whole number"):
+        defect_speeds(tracks, lag=0.3)
+    assert np.isnan(defect_speeds(tracks, lag=1000.0)[0])  # longer than the track
 
 
 def test_tracking_across_both_periodic_edges():

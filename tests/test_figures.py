@@ -35,7 +35,7 @@ CASES = {
                                 ["zeta", "K", "J", "bend_end", "splay_end"], ("panel", "a")),
     "fig5_defects": (["panel", "zeta", "gamma", "replica", "t_end", "v_rms", "rate", "rate_scaled", "density",
                       "density_R2", "rate_over_ceiling", "speed_plus_over_vrms", "speed_minus_over_vrms",
-                      "alpha_plus", "alpha_minus", "n_tracks_plus", "n_tracks_minus", "status"],
+                      "speed_plus_lag_over_vrms", "speed_minus_lag_over_vrms", "alpha_plus", "alpha_minus", "n_tracks_plus", "n_tracks_minus", "status"],
                      ["zeta", "gamma", "t_end", "v_rms"],
                      ("panel", "run")),
     "fig6_flow": (["zeta", "gamma", "replica", "t_end", "v_rms", "v_sum", "vorticity_length", "div_abs",

@@ -10,8 +10,11 @@ densities count only the part of each run after its first defect. Rescaled colum
 (per R^2 of area and per 1/(R K) of time), density x R^2. ``rate_over_ceiling`` is the rate over the
 most the sampling can show, density / (2 sample_every): near 1, pairs live less than a sample and
 the rate is the sampling's, not the model's (at the paper size, sample_every = 10 gave 0.7-0.9 at
-|zeta| >= 0.04; 2 gives 0.35 at 0.08). On a GPU the defects of each sample are found on the device
-(``warpcell.analysis.defect_finder``): on the host they took 96 % of a paper-size run.
+|zeta| >= 0.04; 2 gives 0.35 at 0.08). Speeds: ``speed_*_over_vrms`` is a track's path length over its lifetime,
+which grows as the sampling gets finer (positions sit on plaquette centres); ``speed_*_lag_over_vrms``, panel (b),
+is the mean displacement over SPEED_LAG time units, which does not (docs/results/cpu-2026-12-22-session39).
+On a GPU the defects of each sample are found on the device (``warpcell.analysis.defect_finder``): on the host
+they took 96 % of a paper-size run.
 
     PYTHONPATH=. python scripts/figures/fig5_defects.py --size small --out docs/figures
 """
@@ -38,6 +41,7 @@ OVERRIDES = {
                   gammas=[0.01, 0.05, 0.1]),
 }
 MAX_STEP = 6.0
+SPEED_LAG = 2.0  # time units of the lagged speeds: path lengths grow with the sampling, these do not
 AVERAGE_EVERY = 10.0  # time units between panel (e)'s window averages, which cost most of a sample
 
 
@@ -89,6 +93,7 @@ def analyse(r):
     if first.size == 0 or first[0] >= len(t) - 2:
         res.update(t_first=np.nan, rate=np.nan, rate_scaled=np.nan, density=np.nan, density_R2=np.nan,
                    rate_over_ceiling=np.nan, speed_plus_over_vrms=np.nan, speed_minus_over_vrms=np.nan,
+                   speed_plus_lag_over_vrms=np.nan, speed_minus_lag_over_vrms=np.nan,
                    alpha_plus=np.nan, alpha_minus=np.nan, n_tracks_plus=0, n_tracks_minus=0)
         return res, {}
     f0 = first[0]
@@ -105,6 +110,10 @@ def analyse(r):
         long = [tr for tr in mine if tr.frames.size >= 3]
         sp = wa.defect_speeds(long)
         res[f"speed_{key}_over_vrms"] = float(np.nanmean(sp)) / vrms if len(long) and vrms > 0 else np.nan
+        every = float(np.mean(np.diff(t[f0:])))
+        lagged = wa.defect_speeds(mine, lag=every * max(1, round(SPEED_LAG / every)))
+        res[f"speed_{key}_lag_over_vrms"] = (float(np.nanmean(lagged)) / vrms
+                                             if np.any(np.isfinite(lagged)) and vrms > 0 else np.nan)
         lag, d2, cnt = wa.msd_from_creation(mine, created_only=True)
         if lag.size < 4:
             lag, d2, cnt = wa.msd_from_creation(mine, created_only=False)
@@ -183,7 +192,7 @@ def main(argv=None):
         if g != gref:
             continue
         zs = sorted(byz)
-        for key, col in (("speed_plus_over_vrms", "C3"), ("speed_minus_over_vrms", "C0")):
+        for key, col in (("speed_plus_lag_over_vrms", "C3"), ("speed_minus_lag_over_vrms", "C0")):
             ms = [common.mean_std([rw[key] for rw in byz[z]]) for z in zs]
             ax[0, 1].errorbar(zs, [x[0] for x in ms], [x[1] for x in ms], fmt="o-" if sign > 0 else "s:", color=col,
                               label=f"{'+' if 'plus' in key else '-'}1/2 {'ext' if sign > 0 else 'contr'}")
@@ -191,7 +200,7 @@ def main(argv=None):
             ms = [common.mean_std([rw[key] for rw in byz[z]]) for z in zs]
             ax[1, 1].errorbar(zs, [x[0] for x in ms], [x[1] for x in ms], fmt="o-" if sign > 0 else "s:", color=col,
                               label=f"{'+' if 'plus' in key else '-'}1/2 {'ext' if sign > 0 else 'contr'}")
-    ax[0, 1].set_title(f"(b) defect speed / v_rms, gamma={gref:g}")
+    ax[0, 1].set_title(f"(b) defect speed over {SPEED_LAG:g} / v_rms, gamma={gref:g}")
     ax[1, 1].set_title(f"(d) MSD exponent, gamma={gref:g}")
     ax[1, 1].axhline(1, color="k", lw=0.5)
     RK = 8 * common.BASE_MODEL["K"]

@@ -100,12 +100,27 @@ def defect_density(frames, area):
     return np.array([len(frame.x) for frame in frames], dtype=float) / area
 
 
-def defect_speeds(tracks):
-    """Mean speed of each track (path length of the unwrapped positions / lifetime); NaN if one frame."""
+def defect_speeds(tracks, lag=None):
+    """Mean speed of each track; NaN where the track is too short to have one.
+
+    Without ``lag``: the path length of the unwrapped positions over the lifetime (NaN for one frame). Positions
+    sit on plaquette centres, so their jitter adds path at every frame and this speed grows as the sampling gets
+    finer. With ``lag`` (a whole number of the tracks' frame intervals): the mean of |x(t + lag) - x(t)| / lag along
+    the track, which does not grow with the sampling (NaN for a track shorter than ``lag``).
+    """
     out = np.full(len(tracks), np.nan)
     for i, t in enumerate(tracks):
-        if t.frames.size > 1:
+        if t.frames.size < 2:
+            continue
+        if lag is None:
             out[i] = np.sum(np.hypot(*np.diff(t.xy, axis=0).T)) / (t.t[-1] - t.t[0])
+            continue
+        interval = (t.t[-1] - t.t[0]) / (t.frames[-1] - t.frames[0])
+        k = round(lag / interval)
+        if k < 1 or abs(k * interval - lag) > 1e-6 * lag:
+            raise ValueError(f"speed lag {lag:g} is not a whole number of the frame interval {interval:g}")
+        if t.frames.size > k:
+            out[i] = float(np.mean(np.hypot(*(t.xy[k:] - t.xy[:-k]).T) / (t.t[k:] - t.t[:-k])))
     return out
 
 
