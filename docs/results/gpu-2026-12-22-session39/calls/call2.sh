@@ -8,11 +8,11 @@ WARPCELL_TEST_DEVICE=cuda timeout 150 python3 -m pytest -q -p no:cacheprovider t
 timeout 100 python3 scripts/sample_cost.py --size paper --patch 53 --device cuda --repeats 30 --t-warm 300 2>&1 | quiet > /tmp/res/cost/paper.log
 for every in 0.4 0.2; do
   mkdir -p /tmp/res/series/e$every
-  timeout $(left 560) python3 scripts/figures/fig5_defects.py --size paper --gammas 0.1 --zetas 0.08 --t-run 3000 \
+  timeout $(left ${BUDGET:-545}) python3 scripts/figures/fig5_defects.py --size paper --gammas 0.1 --zetas 0.08 --t-run 3000 \
     --sample-every $every --replicas 1 --device cuda --jobs 2 --out /tmp/res/series/e$every \
     > /tmp/res/series/e$every/f.log 2>&1 &
 done
-timeout $(left 560) python3 scripts/figures/fig5_defects.py --size paper --gammas 0.05,0.1 --patch 53 --replicas 1 \
+timeout $(left ${BUDGET:-545}) python3 scripts/figures/fig5_defects.py --size paper --gammas 0.05,0.1 --patch 53 --replicas 1 \
   --sample-every 0.4 --device cuda --jobs 10 --runs-dir /tmp/runs_fig5 --out /tmp/res/fig5 > /tmp/res/fig5/fig5.log 2>&1
 wait
 ls /tmp/runs_fig5 | wc -l >> /tmp/res/fig5/fig5.log
