@@ -24,26 +24,20 @@ def _box_weight(d: int, h: int, even: int, inv_width: wp.float64):
 
 
 @wp.kernel
-def box_average_x(src: wp.array2d(dtype=wp.vec2d), h: int, even: int, inv_width: wp.float64,
-                  dst: wp.array2d(dtype=wp.vec2d)):
-    """One site (y, x) of the box average along x, periodic; offsets that wrap onto one node count each time."""
+def box_average(src: wp.array2d(dtype=wp.vec2d), axis: int, h: int, even: int, inv_width: wp.float64,
+                dst: wp.array2d(dtype=wp.vec2d)):
+    """One site (y, x) of the box average along ``axis`` (0: y, 1: x), periodic; offsets that wrap onto one node
+    count each time, as on the host."""
     y, x = wp.tid()
+    ly = src.shape[0]
     lx = src.shape[1]
     acc = wp.vec2d()
     for d in range(-h, h + 1):
-        acc += _box_weight(d, h, even, inv_width) * src[y, (x + d + lx) % lx]
-    dst[y, x] = acc
-
-
-@wp.kernel
-def box_average_y(src: wp.array2d(dtype=wp.vec2d), h: int, even: int, inv_width: wp.float64,
-                  dst: wp.array2d(dtype=wp.vec2d)):
-    """One site (y, x) of the box average along y, periodic."""
-    y, x = wp.tid()
-    ly = src.shape[0]
-    acc = wp.vec2d()
-    for d in range(-h, h + 1):
-        acc += _box_weight(d, h, even, inv_width) * src[(y + d + ly) % ly, x]
+        w = _box_weight(d, h, even, inv_width)
+        if axis == 0:
+            acc += w * src[(y + d + ly) % ly, x]
+        else:
+            acc += w * src[y, (x + d + lx) % lx]
     dst[y, x] = acc
 
 

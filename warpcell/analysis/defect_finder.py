@@ -40,8 +40,8 @@ class DefectFinder:
         self._q.assign(wp.array(q, dtype=wp.vec2d, device="cpu"))
         if self.width > 1:
             args = (self.width // 2, int(self.width % 2 == 0), 1.0 / self.width)
-            wp.launch(kernels.box_average_x, dim=self.shape, inputs=[self._q, *args, self._tmp], device=self.device)
-            wp.launch(kernels.box_average_y, dim=self.shape, inputs=[self._tmp, *args, self._q], device=self.device)
+            wp.launch(kernels.box_average, dim=self.shape, inputs=[self._q, 1, *args, self._tmp], device=self.device)
+            wp.launch(kernels.box_average, dim=self.shape, inputs=[self._tmp, 0, *args, self._q], device=self.device)
         while True:
             self._count.zero_()
             wp.launch(kernels.find_defects, dim=self.shape,
