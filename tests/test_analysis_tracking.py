@@ -84,6 +84,9 @@ def test_a_lagged_speed_does_not_grow_with_the_sampling_where_the_path_length_do
     with pytest.raises(ValueError, match="not a whole number"):
         defect_speeds(tracks, lag=0.3)
     assert np.isnan(defect_speeds(tracks, lag=1000.0)[0])  # longer than the track
+    t = np.append(np.arange(0.0, 20.0, 0.5), 19.7)  # a run cut short: its last interval is 0.2
+    track = track_defects(frames_from((np.column_stack([v * t, 0 * t]) + 5.0)[None], [0.5]), BOX, 3.0, times=t)
+    assert defect_speeds(track, lag=2.0)[0] == pytest.approx(v)
 
 
 def test_tracking_across_both_periodic_edges():

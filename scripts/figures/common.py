@@ -233,7 +233,8 @@ def run_sweep(configs, sampler, jobs: int = 1, log=print, runs_dir=None, served_
         Path(runs_dir).mkdir(parents=True, exist_ok=True)
         paths = [Path(runs_dir) / f"{_run_key(c, sampler)}.pkl" for c in configs]
         for i, (cfg, path) in enumerate(zip(configs, paths)):
-            for kept in [path] + [Path(runs_dir) / f"{_run_key(c, sampler)}.pkl" for c in (served_by(cfg) if served_by else [])]:
+            others = served_by(cfg) if served_by else []
+            for kept in [path] + [Path(runs_dir) / f"{_run_key(c, sampler)}.pkl" for c in others]:
                 if kept.exists():
                     try:
                         with open(kept, "rb") as f:

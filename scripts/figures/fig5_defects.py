@@ -112,7 +112,7 @@ def analyse(r):
         long = [tr for tr in mine if tr.frames.size >= 3]
         sp = wa.defect_speeds(long)
         res[f"speed_{key}_over_vrms"] = float(np.nanmean(sp)) / vrms if len(long) and vrms > 0 else np.nan
-        every = float(np.mean(np.diff(t[f0:])))
+        every = float(np.median(np.diff(t[f0:])))
         lagged = wa.defect_speeds(mine, lag=every * max(1, round(SPEED_LAG / every)))
         res[f"speed_{key}_lag_over_vrms"] = (float(np.nanmean(lagged)) / vrms
                                              if np.any(np.isfinite(lagged)) and vrms > 0 else np.nan)

@@ -115,7 +115,7 @@ def defect_speeds(tracks, lag=None):
         if lag is None:
             out[i] = np.sum(np.hypot(*np.diff(t.xy, axis=0).T)) / (t.t[-1] - t.t[0])
             continue
-        interval = (t.t[-1] - t.t[0]) / (t.frames[-1] - t.frames[0])
+        interval = float(np.median(np.diff(t.t)))  # a run's last interval may be shorter
         k = round(lag / interval)
         if k < 1 or abs(k * interval - lag) > 1e-6 * lag:
             raise ValueError(f"speed lag {lag:g} is not a whole number of the frame interval {interval:g}")
