@@ -36,8 +36,8 @@ from warpcell.analysis.defect_finder import DefectFinder  # noqa: E402
 
 OVERRIDES = {
     "tiny": dict(t_run=30.0, sample_every=3.0, zetas=[0.05], gammas=[0.1]),
-    # every 0.4: the rate and the lagged speeds change by 2-3 % from 0.4 to 0.2, and by 6-24 % from 2 to 1 and 0.4
-    # (docs/results/cpu-2026-12-22-session39)
+    # every 0.4: from there to 0.2 the rate and the lagged speeds change by 2-3 % at width 12 and 2.5-5 % at 24; at
+    # 2 they are 22-43 % off (docs/results/cpu-2026-12-22-session39)
     "small": dict(t_run=400.0, sample_every=0.4, zetas=[0.02, 0.04], gammas=[0.05, 0.1]),
     "paper": dict(t_run=15000.0, sample_every=0.4, zetas=[0.005, 0.01, 0.02, 0.04, 0.06, 0.08],
                   gammas=[0.01, 0.05, 0.1]),
