@@ -106,14 +106,15 @@ def analyse(r):
     ceiling = dens / (2.0 * float(np.mean(np.diff(t[f0:]))))
     res.update(t_first=float(t[f0]), rate=rate, rate_scaled=rate * m["R"] / m["K"], density=dens,
                density_R2=dens * m["R"] ** 2, rate_over_ceiling=rate / ceiling if ceiling > 0 else np.nan)
+    every = float(np.median(np.diff(t[f0:])))
+    speed_lag = every * max(1, round(SPEED_LAG / every))  # a whole number of samples
     msd = {}
     for q, key in ((0.5, "plus"), (-0.5, "minus")):
         mine = [tr for tr in tracks if tr.charge == q]
         long = [tr for tr in mine if tr.frames.size >= 3]
         sp = wa.defect_speeds(long)
         res[f"speed_{key}_over_vrms"] = float(np.nanmean(sp)) / vrms if len(long) and vrms > 0 else np.nan
-        every = float(np.median(np.diff(t[f0:])))
-        lagged = wa.defect_speeds(mine, lag=every * max(1, round(SPEED_LAG / every)))
+        lagged = wa.defect_speeds(mine, lag=speed_lag)
         res[f"speed_{key}_lag_over_vrms"] = (float(np.nanmean(lagged)) / vrms
                                              if np.any(np.isfinite(lagged)) and vrms > 0 else np.nan)
         lag, d2, cnt = wa.msd_from_creation(mine, created_only=True)

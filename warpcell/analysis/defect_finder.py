@@ -37,7 +37,7 @@ class DefectFinder:
         if np.shape(Qxx) != self.shape or np.shape(Qxy) != self.shape:
             raise ValueError(f"fields of shape {np.shape(Qxx)} and {np.shape(Qxy)}; this finder is for {self.shape}")
         q = np.stack([np.asarray(Qxx, dtype=np.float64), np.asarray(Qxy, dtype=np.float64)], axis=-1)
-        self._q.assign(wp.array(q, dtype=wp.vec2d, device="cpu"))
+        self._q.assign(q)
         if self.width > 1:
             args = (self.width // 2, int(self.width % 2 == 0), 1.0 / self.width)
             wp.launch(kernels.box_average, dim=self.shape, inputs=[self._q, 1, *args, self._tmp], device=self.device)
