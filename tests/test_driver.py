@@ -60,15 +60,15 @@ def straight(tmp_path_factory):
     return store, scene
 
 
-def stop_and_resume(scene, store, **resume):
-    """A new run stopped at its 7th check (an arbitrary check boundary, not a checkpoint one), checkpointed
-    there and resumed (``driver.resume``'s keywords ``resume``): the resumed simulation and its scene."""
+def stop_and_resume(scene, store, checks=7, **resume):
+    """A new run stopped at its 7th (``checks``) check (an arbitrary check boundary, not a checkpoint one),
+    checkpointed there and resumed (``driver.resume``'s keywords ``resume``): the resumed simulation and its scene."""
     sim = driver.start(scene, store)
     calls = {"n": 0}
 
     def stop_after_a_while():
         calls["n"] += 1
-        return calls["n"] == 7
+        return calls["n"] == checks
 
     sim_done = sim.run(200, stop=stop_after_a_while)
     assert not sim_done
@@ -280,6 +280,29 @@ def test_resume_on_wider_patches_keeps_every_cell_and_goes_on(tmp_path):
     arrays, meta = final_state(store)
     assert arrays["phi"].shape[1:] == (P + 4, P + 4) and meta["scene"]["cells"]["patch"] == P + 4
     assert meta["step"] == 200 and open_trajectory(store).step[-1] == 200
+
+
+def test_a_run_whose_patches_grow_resumes_bit_exact_before_and_after_the_growth(tmp_path):
+    """``cells.patch_max``: 19 x 19 patches grow to 23 at step 80 (its 8th check), during the run. Stopped at step
+    70 and resumed, the run grows at the same step; stopped at 120, it resumes on the grown patches, which its
+    checkpoint records. Both end bit for bit as the run that never stopped."""
+    raw = {k: dict(v) for k, v in SMALL.items()}
+    raw["cells"].update(patch=19, patch_max=31)
+    scene = validate_scene(raw)
+    straight = str(tmp_path / "straight.zarr")
+    sim = driver.start(scene, straight)
+    grown = []
+    sim.add_callback(lambda s: grown.append(s.step_count) if s.patch == 23 and not grown else None, 10)
+    assert driver.run_to_end(sim, scene)
+    assert sim.patch == 23 and grown == [80]
+    for checks, patch_at_resume in ((7, 19), (12, 23)):
+        store = str(tmp_path / f"stopped{checks}.zarr")
+        resumed, resumed_scene = stop_and_resume(scene, store, checks=checks)
+        assert resumed.patch == patch_at_resume and resumed_scene["cells"]["patch"] == patch_at_resume
+        assert driver.run_to_end(resumed, resumed_scene)
+        assert_same_run(straight, store)
+        arrays, meta = final_state(store)
+        assert arrays["phi"].shape[1:] == (23, 23) and meta["scene"]["cells"]["patch"] == 23
 
 
 def test_resume_refuses_to_narrow_the_patches(tmp_path):

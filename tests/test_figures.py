@@ -183,6 +183,18 @@ def test_a_run_whose_relaxation_blows_up_is_logged_and_left_out_and_the_sweep_go
     assert common.started(res) == [res[1]]
 
 
+def test_patch_max_lets_a_run_on_tight_patches_go_on_and_says_so():
+    import common
+
+    args = ["--size", "tiny", "--t-relax", "2", "--t-run", "10", "--patch", "21"]
+    s, growing = (common.settings(common.parser("x").parse_args(a)) for a in (args, args + ["--patch-max", "41"]))
+    assert "patch_max" not in common.make_config(s, 0) and "patch_max=41" in common.describe(growing)
+    fixed, grown = common.run_sweep([common.make_config(s, 0, zeta=0.01), common.make_config(growing, 0, zeta=0.01)],
+                                    _time_and_mass, jobs=1, log=lambda m: None)
+    assert "patch edge" in fixed["status"]
+    assert grown["status"].startswith("ok (patches grew from 21 to ") and grown["t"][-1] == 10
+
+
 def test_zetas_and_gammas_options_set_the_sweep_of_figs_5_to_7():
     import common
 

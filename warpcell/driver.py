@@ -9,19 +9,19 @@ import os
 import signal
 from typing import Any
 
-import numpy as np
-
 from warpcell.checkpoint import load_checkpoint
 from warpcell.errors import ParameterError, StoreError
 from warpcell.output import Checkpointer, Progress, TrajectoryOutput, start_writer, trajectory_fields
 from warpcell.simulation import Simulation
+from warpcell.state import padded_patches
 from warpcell.trajectory import TrajectoryWriter, open_trajectory
 
 
 def params_from_scene(scene: dict) -> dict[str, Any]:
     """The flat parameter mapping of ``Simulation.from_fields``/``seeded`` for a scene."""
     numerics = scene["numerics"]
-    return {**scene["model"], **numerics, "patch": scene["cells"]["patch"],
+    cells = scene["cells"]
+    return {**scene["model"], **numerics, "patch": cells["patch"], "patch_max": cells.get("patch_max", 0),
             "check_every": scene["output"]["check_every"], **scene["checks"]}
 
 
@@ -104,21 +104,16 @@ def resume(store: str, *, device: str | None = None, fallback: bool = False, pro
 
 
 def widened(scene: dict, arrays: dict, patch: int) -> tuple[dict, dict]:
-    """A checkpoint's scene and arrays with every cell's patch padded to ``patch`` nodes a side around the old one.
-    The new nodes are 0, as nodes entering a moved patch are (MODEL.md §3), so every phi_i is unchanged on the
-    lattice; only the truncation at the patch edge moves out."""
+    """A checkpoint's scene and arrays with every cell's patch padded to ``patch`` nodes a side around the old one
+    (``padded_patches``)."""
     P = arrays["phi"].shape[1]
     if patch == P:
         return scene, arrays
     if not (isinstance(patch, int) and patch > P and patch % 2 == 1):
         raise ParameterError(f"patch = {patch!r} is not allowed: a resumed run's {P}x{P} patches can only widen, "
                              f"to an odd side larger than {P}")
-    d = (patch - P) // 2
-    phi = np.zeros((len(arrays["phi"]), patch, patch), arrays["phi"].dtype)
-    phi[:, d:d + P, d:d + P] = arrays["phi"]
-    origin = np.array(arrays["origin"], copy=True)
-    origin[:, 0] = (origin[:, 0] - d) % scene["lattice"]["Lx"]
-    origin[:, 1] = (origin[:, 1] - d) % scene["lattice"]["Ly"]
+    lattice = scene["lattice"]
+    phi, origin = padded_patches(arrays["phi"], arrays["origin"], patch, lattice["Lx"], lattice["Ly"])
     return {**scene, "cells": {**scene["cells"], "patch": patch}}, {**arrays, "phi": phi, "origin": origin}
 
 

@@ -18,7 +18,7 @@ if TYPE_CHECKING:
 
 class ReplicaView:
     """Replica b of a batched simulation, seen as a Simulation by the output callbacks (what they read of
-    one: the clock, the numerics and ``request_output`` / ``request_checkpoint``)."""
+    one: the clock, the numerics, the model and patch and ``request_output`` / ``request_checkpoint``)."""
 
     def __init__(self, batch: Simulation, b: int):
         self.batch, self.b = batch, b
@@ -28,6 +28,8 @@ class ReplicaView:
         self.rows = slice(b * Ly, (b + 1) * Ly)
 
     numerics = property(lambda self: self.batch.numerics)
+    model = property(lambda self: self.batch.replica_models[self.b])
+    patch = property(lambda self: self.batch.patch)
     time = property(lambda self: self.batch.time)
     step_count = property(lambda self: self.batch.step_count)
 

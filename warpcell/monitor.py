@@ -43,6 +43,15 @@ def _active_clause(model: ModelParameters) -> str:
             "0.44-0.48 at gamma = 0.01, |zeta| = 0.08, docs/ACCURACY.md §1)")
 
 
+def _edge_hint(numerics: Numerics) -> str:
+    resume = "a stopped run goes on with 'warpcell resume STORE --patch P'"
+    if numerics.patch_max:
+        return (f"likely cause: the patches, which grow up to patch_max = {numerics.patch_max}, are too small for "
+                f"this cell; raise 'patch_max' (odd; {resume}) or check for a blow-up")
+    return (f"likely cause: the patch is too small for this cell; raise 'patch' (odd; {resume}), let the patches "
+            "grow with 'patch_max', or check for a blow-up")
+
+
 def diagnose_health(health: np.ndarray, models: list[ModelParameters], sizes: list[int], numerics: Numerics,
                     step: int, time: float) -> None:
     """Raise ``StabilityError`` for the first unhealthy cell in ``health`` (rows from ``Stepper.health``).
@@ -87,6 +96,5 @@ def diagnose_health(health: np.ndarray, models: list[ModelParameters], sizes: li
         fail(
             i,
             f"reaches its patch edge (max |phi| there = {edge[i]:.3g} > edge_max = {numerics.edge_max:g})",
-            "likely cause: the patch is too small for this cell; raise 'patch' (odd; a stopped run goes on with "
-            "'warpcell resume STORE --patch P') or check for a blow-up",
+            _edge_hint(numerics),
         )

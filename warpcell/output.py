@@ -229,7 +229,10 @@ class Checkpointer:
         self._requests = _Requests()
 
     def __call__(self, sim) -> None:
-        meta = {"step": sim.step_count, "time": sim.time, "scene": self.scene, "warpcell_version": __version__,
+        scene = self.scene
+        if sim.patch != sim.numerics.patch_size(sim.model):  # grown (``patch_max``): resume on these
+            scene = {**scene, "cells": {**scene["cells"], "patch": sim.patch}}
+        meta = {"step": sim.step_count, "time": sim.time, "scene": scene, "warpcell_version": __version__,
                 "dtype": sim.numerics.precision}
         self._requests.submit("checkpoint", self.directory, sim.request_checkpoint(), meta, follows=self.follows)
 

@@ -86,6 +86,7 @@ class Numerics:
     stencil: str = "5pt"
     precision: str = "float32"
     patch: int = 0  # patch side P (odd); 0 = sized from R and lambda
+    patch_max: int = 0  # patches grow up to this side when a cell nears its edge (odd); 0 = they never grow
     check_every: int = 10  # steps between stability checks
     area_min: float = 0.1  # a cell with sum phi^2 below this fraction of A0 has dissolved
     area_max: float = 2.0  # ... above this fraction it has blown up
@@ -106,6 +107,9 @@ class Numerics:
             isinstance(self.patch, int) and (self.patch == 0 or (self.patch >= 5 and self.patch % 2 == 1)),
             "0 (automatic) or an odd integer >= 5",
         )
+        grow = self.patch_max
+        _check("patch_max", grow, isinstance(grow, int) and (grow == 0 or (grow >= 5 and grow % 2 == 1)),
+               "0 (patches never grow) or an odd integer >= 5")
         _check("check_every", self.check_every, isinstance(self.check_every, int) and self.check_every >= 1, "an integer >= 1")
         _check("area_min", self.area_min, 0 < _real("area_min", self.area_min) < 1, "in (0, 1)")
         _check("area_max", self.area_max, _real("area_max", self.area_max) > 1, "> 1")

@@ -90,6 +90,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "init": Key("str", "random", "one of 'random', 'triangular'", choices=("random", "triangular")),
         "random_angles": Key("bool", False, "true or false"),
         "patch": Key("int", 0, "0 (automatic) or an odd integer >= 5", _patch_ok),
+        "patch_max": Key("int", 0, "0 (patches never grow) or an odd integer >= 5", _patch_ok),
     },
     "model": {
         "R": Key("float", 8.0, "a number > 0", _gt(0)),
@@ -407,6 +408,10 @@ def _cross_checks(s: dict, src: str) -> None:
     lmin = min(s["lattice"]["Lx"], s["lattice"]["Ly"])
     if p > lmin:
         raise SceneError(f"{src}: cells.patch = {p} is larger than the lattice (min(Lx, Ly) = {lmin}); expected 0 or an odd integer <= {lmin}")
+    grow = s["cells"]["patch_max"]
+    if grow > lmin or 0 < grow < p:
+        raise SceneError(f"{src}: cells.patch_max = {grow} must lie between cells.patch ({p}) and the lattice's "
+                         f"shorter side ({lmin}), or be 0")
 
 
 def _parse_text(text: str, source: str) -> dict:

@@ -18,7 +18,7 @@ from warpcell.errors import ParameterError
 from warpcell.kernels import accumulators
 from warpcell.monitor import diagnose_health
 from warpcell.parameters import ModelParameters, Numerics, from_mapping
-from warpcell.state import State
+from warpcell.state import State, padded_patches
 from warpcell.stepper import Stepper, compile_kernels
 from warpcell.transfer import Deferred
 
@@ -49,10 +49,19 @@ def periodic_centres(phi: np.ndarray, Lx: int, Ly: int) -> np.ndarray:
     return np.stack([cx % Lx, cy % Ly], axis=1)
 
 
+#: a run with ``patch_max`` grows its patches once a cell's largest |phi| on its patch edge passes this fraction of
+#: ``edge_max``, so that the truncation there stays below ``edge_max`` while the patch widens
+GROW_AT = 0.5
+
+
 class Simulation:
     """A monolayer of N cells on an Lx x Ly periodic lattice, advanced on one Warp device."""
 
     def __init__(self, model: ModelParameters, numerics: Numerics, state: State, device, scalar):
+        grow, shorter = numerics.patch_max, min(state.Lx, state.Ly)
+        if grow and not state.patch <= grow <= shorter:
+            raise ParameterError(f"patch_max = {grow} is not allowed: it must lie between the patch ({state.patch}) "
+                                 f"and the lattice's shorter side ({shorter}), or be 0")
         self.model, self.numerics, self.state = model, numerics, state
         self.device, self.scalar = device, scalar
         self.stepper = Stepper(model, numerics, state.n_cells, state.patch, state.Lx, state.Ly, scalar, device,
@@ -185,39 +194,76 @@ class Simulation:
         steps = round(t_relax / self.numerics.dt)
         if steps <= 0:
             return
+        passive = self._passive_stepper()
+        # every kernel of the relaxation and of the run after it (output included) compiles at once
+        compile_kernels(self.device, passive.kernels_launched(output=False) + self.stepper.kernels_launched())
+        self._advance(steps, passive=passive)  # (empties the cache)
+        self.state.step, self.state.time = 0, 0.0
+
+    def _passive_stepper(self) -> Stepper:
+        """A stepper of the passive model (``relax``), on this simulation's workspace."""
         passive = Stepper(self.model.passive(), self.numerics, self.state.n_cells, self.state.patch,
                           self.state.Lx, self.state.Ly, self.scalar, self.device, workspace=self.stepper.ws,
                           replicas=self.state.replicas)
         passive.set_replica_models([m.passive() for m in self.replica_models], self.replica_sizes)
-        # every kernel of the relaxation and of the run after it (output included) compiles at once
-        compile_kernels(self.device, passive.kernels_launched(output=False) + self.stepper.kernels_launched())
-        self._advance(passive, steps, [m.passive() for m in self.replica_models])  # (empties the cache)
-        self.state.step, self.state.time = 0, 0.0
+        return passive
 
     # -- time stepping -------------------------------------------------------------------------
     def step(self, n: int = 1) -> None:
         """Advance n time steps, checking the cells' health every ``check_every`` steps and at the end."""
-        self._advance(self.stepper, int(n), self.replica_models)
+        self._advance(int(n))
 
-    def _advance(self, stepper: Stepper, n: int, models: list[ModelParameters], stop=None) -> bool:
-        """n steps with a health check every ``check_every`` steps and at the end; False if ``stop()``, asked
-        at each check, said stop (the state then ends on that check). On the GPU a check is read while the
-        next ``check_every`` steps run, and every check has been read when this returns."""
+    def _advance(self, n: int, stop=None, passive: Stepper | None = None) -> bool:
+        """n steps (of ``passive``, a ``_passive_stepper``, if given) with a health check every ``check_every``
+        steps and at the end, where the patches also grow (``patch_max``); False if ``stop()``, asked at each
+        check, said stop (the state then ends on that check). On the GPU a check is read while the next
+        ``check_every`` steps run, and every check has been read when this returns."""
         every, lookahead = self.numerics.check_every, int(self.device.is_cuda)
+        stepper = passive or self.stepper
+        models = [m.passive() for m in self.replica_models] if passive else self.replica_models
         checks, stopped = [], False
         while n > 0:
             k = min(n, every - self.state.step % every)
             stepper.step(self.state, k)
             n -= k
             if self.state.step % every == 0 or n == 0:
-                checks.append((stepper.request_health(self.state), self.state.step, self.state.time))
+                s = self.state
+                checks.append((stepper.request_health(s), s.step, s.time, s.patch))
                 if stop is not None and stop():
                     n, stopped = 0, True
             while len(checks) > (lookahead if n > 0 else 0):
-                health, step, time = checks.pop(0)
-                diagnose_health(health.result(), models, self.replica_sizes, self.numerics, step, time)
+                health, step, time, patch = checks.pop(0)
+                health = health.result()
+                diagnose_health(health, models, self.replica_sizes, self.numerics, step, time)
+                if patch == self.state.patch and self._outgrown(health):  # (a check of older patches: no)
+                    stepper = self._grow_patches(passive is not None)
         self._cache = {}
         return not stopped
+
+    def _outgrown(self, health: np.ndarray) -> bool:
+        """Whether a cell's edge |phi| has passed ``GROW_AT`` edge_max while the patches may still grow."""
+        edge = float(np.max(health[:, 3]))
+        return self.state.patch < self.numerics.patch_max and edge > GROW_AT * self.numerics.edge_max
+
+    def _grow_patches(self, passive: bool) -> Stepper:
+        """Pad every patch with ceil(lambda) zero nodes a side (at most to ``patch_max``; ``padded_patches``) and
+        build the steppers for the new side; returns the one to go on with (the passive one in ``relax``). The
+        tail decays by about e^-2 over lambda nodes, so one growth brings an edge at ``GROW_AT`` edge_max down to
+        a tenth of it. A run continued from a checkpoint grows at the same step."""
+        P = min(self.numerics.patch_max, self.state.patch + 2 * math.ceil(self.model.lambda_))
+        self._cache = {}  # (a copy requested before these steps is not this state's)
+        a, s = self.checkpoint_arrays(), self.state
+        phi, origin = padded_patches(a["phi"], a["origin"], P, s.Lx, s.Ly)
+        self.state = State.from_numpy(phi, a["theta"], origin, s.Lx, s.Ly, scalar=self.scalar, device=self.device,
+                                      step=s.step, time=s.time, replicas=s.replicas)
+        self.stepper = Stepper(self.model, self.numerics, s.n_cells, P, s.Lx, s.Ly, self.scalar, self.device,
+                               replicas=s.replicas)
+        self.stepper.set_replica_models(self.replica_models, self.replica_sizes)
+        going_on = self._passive_stepper() if passive else self.stepper
+        compile_kernels(self.device, list(dict.fromkeys(going_on.kernels_launched(output=not passive)
+                                                        + self.stepper.kernels_launched())))
+        self._cache = {}
+        return going_on
 
     def add_callback(self, callback: Callable[["Simulation"], Any], every: int) -> None:
         """Call ``callback(sim)`` whenever the step count is a multiple of ``every`` during ``run``."""
@@ -233,7 +279,7 @@ class Simulation:
             while self.state.step < target:
                 step = self.state.step
                 nxt = min([target] + [step + e - step % e for e, _ in self.callbacks])
-                running = self._advance(self.stepper, nxt - step, self.replica_models, stop)
+                running = self._advance(nxt - step, stop)
                 for e, callback in self.callbacks:
                     if self.state.step % e == 0:
                         callback(self)
@@ -269,6 +315,11 @@ class Simulation:
     @property
     def step_count(self) -> int:
         return self.state.step
+
+    @property
+    def patch(self) -> int:
+        """The patches' side now: the one it started with, or wider once they have grown (``patch_max``)."""
+        return self.state.patch
 
     @property
     def n_cells(self) -> int:

@@ -25,6 +25,19 @@ def patch_buffer(N: int, P: int, scalar, device, values=None) -> wp.array:
     return patches
 
 
+def padded_patches(phi: np.ndarray, origin: np.ndarray, P: int, Lx: int, Ly: int) -> tuple[np.ndarray, np.ndarray]:
+    """Patches (N, P0, P0) padded with zero nodes to an odd side P > P0 around the old ones, and their origins moved
+    to match: every phi_i is unchanged on the lattice, only its patch edge moves out (new nodes are 0, as nodes
+    entering a moved patch are, MODEL.md §3). Origins are (x0, y0) or placements (x0, y0, row0)."""
+    d = (P - phi.shape[1]) // 2
+    out = np.zeros((len(phi), P, P), phi.dtype)
+    out[:, d:d + phi.shape[1], d:d + phi.shape[1]] = phi
+    moved = np.array(origin, copy=True)
+    moved[:, 0] = (moved[:, 0] - d) % Lx
+    moved[:, 1] = (moved[:, 1] - d) % Ly
+    return out, moved
+
+
 def guarded(a: wp.array) -> bool:
     """Whether ``a`` (or a view of it at the same address) is a ``patch_buffer``: the stepper reads no other."""
     b = _GUARDED.get(a.ptr)

@@ -70,6 +70,9 @@ def parser(description: str) -> argparse.ArgumentParser:
     p.add_argument("--sample-every", type=float, default=None, help="time units between samples (default by size)")
     p.add_argument("--patch", type=int, default=None,
                    help="patch side, odd (default by size; 0: sized from R and lambda)")
+    p.add_argument("--patch-max", type=int, default=0,
+                   help="let the patches grow up to this odd side when a cell nears their edge (cells.patch_max; "
+                        "default 0: they never grow)")
     p.add_argument("--width", type=int, default=None,
                    help="coarse-graining width in nodes (paper 24; default 24/12/8 for paper/small/tiny)")
     p.add_argument("--j-factor", type=float, default=1.0,
@@ -130,7 +133,8 @@ def settings(args, overrides: dict | None = None, options: tuple = ()) -> dict:
     if steps < 1 or abs(steps - round(steps)) > 1e-6:
         raise SystemExit(f"error: --dt {args.dt:g} must be positive and divide the sampling interval "
                          f"{s['sample_every']:g} into whole steps; pick another --dt or --sample-every")
-    s.update(dt=args.dt, mu=args.mu, phi_max=args.phi_max, size=args.size, device=args.device, j_factor=args.j_factor,
+    s.update(dt=args.dt, mu=args.mu, phi_max=args.phi_max, patch_max=args.patch_max, size=args.size, device=args.device,
+             j_factor=args.j_factor,
              seed=args.seed, jobs=args.jobs, out=args.out, runs_dir=args.runs_dir)
     return s
 
@@ -141,9 +145,12 @@ def make_config(s: dict, replica: int, **model) -> dict:
     m["J"] = J_PAPER * s["j_factor"]
     m["mu"] = s["mu"]
     m.update(model)
-    return dict(L=s["L"], N=s["N"], t_relax=s["t_relax"], t_run=s["t_run"], sample_every=s["sample_every"],
-                dt=s["dt"], width=s["width"], patch=s["patch"], phi_max=s["phi_max"], device=s["device"],
-                seed=s["seed"] + replica, replica=replica, model=m)
+    cfg = dict(L=s["L"], N=s["N"], t_relax=s["t_relax"], t_run=s["t_run"], sample_every=s["sample_every"],
+               dt=s["dt"], width=s["width"], patch=s["patch"], phi_max=s["phi_max"], device=s["device"],
+               seed=s["seed"] + replica, replica=replica, model=m)
+    if s.get("patch_max"):  # only then: the runs kept without it keep their keys
+        cfg["patch_max"] = s["patch_max"]
+    return cfg
 
 
 def sweep_configs(s: dict) -> list[dict]:
@@ -157,7 +164,7 @@ def build(cfg: dict):
     from warpcell import Simulation
 
     params = {**cfg["model"], "dt": cfg["dt"], "integrator": "heun", "stencil": "5pt", "precision": "float32",
-              "check_every": 10, "patch": cfg["patch"]}
+              "check_every": 10, "patch": cfg["patch"], "patch_max": cfg.get("patch_max", 0)}
     if cfg.get("phi_max") is not None:
         params["phi_max"] = cfg["phi_max"]
     sim = Simulation.seeded(cfg["N"], cfg["L"], cfg["L"], params, seed=cfg["seed"], device=cfg["device"])
@@ -182,7 +189,7 @@ def run_one(job):
     except StabilityError as e:  # the passive relaxation itself failed: no sample to keep
         return dict(cfg=cfg, t=np.array([]), samples=[], status=f"failed in the relaxation: {str(e)[:120]}",
                     wall=time.time() - t0, final={})
-    dt = sim.numerics.dt
+    dt, start_patch = sim.numerics.dt, sim.numerics.patch_size(sim.model)  # (the relaxation may have grown it)
     steps_per = max(1, round(cfg["sample_every"] / dt))
     total = round(cfg["t_run"] / dt)
     times, samples, status = [], [], "ok"
@@ -207,6 +214,8 @@ def run_one(job):
             break
         done += n
         stopped = take()
+    if sim.patch != start_patch:
+        status += f" (patches grew from {start_patch} to {sim.patch})"
     if cfg.get("keep_cells"):
         final["cell_fields"] = sim.cell_fields()
     return dict(cfg=cfg, t=np.array(times), samples=samples, status=status, wall=time.time() - t0, final=final)
@@ -322,6 +331,7 @@ def read_csv(path):
 def describe(s: dict) -> str:
     return (f"size={s['size']} lattice={s['L']}x{s['L']} N={s['N']} t_relax={s['t_relax']:g} t_run={s['t_run']:g} "
             f"sample_every={s['sample_every']:g} width={s['width']} patch={s['patch'] or 'auto'} "
+            + (f"patch_max={s['patch_max']} " if s.get("patch_max") else "") +
             f"replicas={s['replicas']} "
             f"J={J_PAPER * s['j_factor']:g} (j_factor={s['j_factor']:g}) device={s['device']}; "
             f"mu={s['mu']:g} R=8 lambda=4 kappa=0.2 xi=1 K=2e-5 dt={s['dt']:g} heun float32"

@@ -1,10 +1,11 @@
-# Session 39, call 2, right after staging .gpu/s2: the finder's CUDA tests and a sample's cost first; then, side by
-# side, the sampling series at the paper size (gamma = 0.1, zeta = +-0.08, 3 000 time units at every 0.4 and 0.2)
-# and Fig. 5's sweep at every 0.4 (kept in /tmp/runs_fig5, so that call 3's same command goes on from there).
+# Session 39, call 2, right after staging .gpu/s2: the CUDA tests of the finder and of the patch growth (session
+# 40) and a sample's cost first; then, side by side, the sampling series at the paper size (gamma = 0.1, zeta =
+# +-0.08, 3 000 time units at every 0.4 and 0.2) and Fig. 5's sweep at every 0.4 (kept in /tmp/runs_fig5, so that
+# call 3's same command goes on from there).
 source docs/results/h200-2026-12-21-session38/calls/prelude.sh
 mkdir -p /tmp/res/tests /tmp/res/cost /tmp/res/fig5
 { nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv; python3 -c "import warp; print(warp.__version__)"; date -u; } > /tmp/res/gpu.txt 2>&1
-WARPCELL_TEST_DEVICE=cuda timeout 150 python3 -m pytest -q -p no:cacheprovider tests/test_defect_finder.py > /tmp/res/tests/finder.log 2>&1
+WARPCELL_TEST_DEVICE=cuda timeout 200 python3 -m pytest -q -p no:cacheprovider tests/test_defect_finder.py tests/test_patch_growth.py > /tmp/res/tests/finder.log 2>&1
 timeout 100 python3 scripts/sample_cost.py --size paper --patch 53 --device cuda --repeats 30 --t-warm 300 2>&1 | quiet > /tmp/res/cost/paper.log
 for every in 0.4 0.2; do
   mkdir -p /tmp/res/series/e$every
