@@ -40,8 +40,9 @@ CASES = {
                      ["zeta", "gamma", "t_end", "v_rms"],
                      ("panel", "run")),
     "fig6_flow": (["zeta", "gamma", "replica", "t_end", "v_rms", "v_sum", "vorticity_length", "div_abs",
-                   "div_over_vrms_R", "vortex_count", "status"],
-                  ["zeta", "v_rms", "v_sum", "div_abs", "div_over_vrms_R", "vortex_count"], None),
+                   "div_over_vrms_R", "div_coarse_abs", "div_coarse_over_vrms_R", "vortex_count", "status"],
+                  ["zeta", "v_rms", "v_sum", "div_abs", "div_over_vrms_R", "div_coarse_abs", "div_coarse_over_vrms_R",
+                   "vortex_count"], None),
     "fig7_gaps": (["zeta", "gamma", "mu", "replica", "t_end", "empty_end", "empty_max", "area_mean", "area_std",
                    "status"], ["zeta", "empty_end", "empty_max", "area_mean", "area_std"], None),
 }
@@ -205,6 +206,23 @@ def test_zetas_and_gammas_options_set_the_sweep_of_figs_5_to_7():
     assert got == [(0.1, 0.01), (0.1, -0.01), (0.1, 0.04), (0.1, -0.04)]
     with pytest.raises(SystemExit):
         p.parse_args(["--gammas", "0.1,big"])
+
+
+def test_fig6_box_averaged_divergence_drops_a_flow_of_the_box_s_period_and_keeps_the_tissue_scale():
+    """A divergence at the period of the box (``width`` nodes) averages to 0; one at the lattice's scale keeps the
+    box's factor sin(w k / 2) / (w tan(k / 2)) (an even box: half weights on its two end nodes)."""
+    import numpy as np
+
+    mod = _load("fig6_flow")
+    L, width = 96, 12
+    x = np.tile(np.arange(L), (L, 1))
+    cfg = {"width": width, "model": {"R": 8.0}}
+    for period, kept in ((width, 0.0), (L, np.sin(np.pi * width / L) / (width * np.tan(np.pi / L)))):
+        k = 2 * np.pi / period  # vy: a shear, for a vorticity that is not 0; it has no divergence
+        fields = {"vx": np.sin(k * x), "vy": np.cos(k * x)}
+        out = mod.sample(None, fields, None, cfg)
+        assert out["div"] > 0.1 * k
+        np.testing.assert_allclose(out["div_coarse"], kept * out["div"], atol=1e-12)
 
 
 def test_fig5_averages_fields_around_defects_only_in_panel_e_s_runs(monkeypatch, tmp_path):

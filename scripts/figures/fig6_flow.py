@@ -5,7 +5,9 @@ the radially averaged vorticity autocorrelation) against zeta; (c) distribution 
 (connected Okubo-Weiss W < 0 regions, / pi R^2) for several zeta at the largest gamma; (d) mean
 |div v| / (v_rms / R) against zeta. All from the raw tissue velocity v = sum_i v_i phi_i,
 averaged over the samples with t >= t_run / 3 (the paper averages its whole run), then over
-replicas.
+replicas. Panel (d) also shows (dashed) the divergence of v box-averaged over ``width`` first, as
+the analysis behind the paper treats its fields (MODEL.md section 8), over the same v_rms: at the
+paper's width 24 it is the measure whose gamma order is the paper's (docs/FIGURES.md).
 
     PYTHONPATH=. python scripts/figures/fig6_flow.py --size small --out docs/figures
 """
@@ -36,9 +38,11 @@ def sample(sim, fields, cells, cfg):
     R = cfg["model"]["R"]
     areas = wa.vortex_areas(wa.okubo_weiss(vx, vy)) / (np.pi * R * R)
     hist, _ = np.histogram(np.clip(areas, 0, BINS[-1] - 1e-9), bins=BINS)
+    coarse = [wa.coarse_grain(c, cfg["width"]) for c in (vx, vy)]
     return dict(v_rms=wa.v_rms(vx, vy), v_sum=float(np.mean(vx + vy)),
                 l_omega=wa.vorticity_length(*wa.vorticity_correlation(vx, vy)),
-                div=float(np.mean(np.abs(wa.divergence(vx, vy)))), vortex_hist=hist)
+                div=float(np.mean(np.abs(wa.divergence(vx, vy)))),
+                div_coarse=float(np.mean(np.abs(wa.divergence(*coarse)))), vortex_hist=hist)
 
 
 def main(argv=None):
@@ -60,8 +64,10 @@ def main(argv=None):
                    v_sum=float(np.mean([u["v_sum"] for u in use])),
                    vorticity_length=float(np.nanmean([u["l_omega"] for u in use]))
                    if np.isfinite([u["l_omega"] for u in use]).any() else np.nan,
-                   div_abs=float(np.mean([u["div"] for u in use])))
-        row["div_over_vrms_R"] = row["div_abs"] / (vr / m["R"]) if vr > 0 else np.nan
+                   div_abs=float(np.mean([u["div"] for u in use])),
+                   div_coarse_abs=float(np.mean([u["div_coarse"] for u in use])))
+        for key in ("div", "div_coarse"):
+            row[f"{key}_over_vrms_R"] = row[f"{key}_abs"] / (vr / m["R"]) if vr > 0 else np.nan
         row["vortex_count"] = int(sum(u["vortex_hist"].sum() for u in use))
         row["status"] = r["status"]
         rows.append(row)
@@ -83,11 +89,12 @@ def main(argv=None):
                             (ax[0, 3], "div_over_vrms_R", None)):
             ms = [common.mean_std([rw[key] for rw in byz[z]]) for z in zs]
             a.errorbar(zs, [x[0] for x in ms], [x[1] for x in ms], fmt=fmt or ("o-" if sign > 0 else "s:"), label=lab)
-        ms = [common.mean_std([rw["v_sum"] for rw in byz[z]]) for z in zs]
-        ax[0, 0].plot(zs, [x[0] for x in ms], "--", label=f"<vx+vy> {lab}")
+        for a, key, name in ((ax[0, 0], "v_sum", "<vx+vy>"), (ax[0, 3], "div_coarse_over_vrms_R", "box-averaged")):
+            ms = [common.mean_std([rw[key] for rw in byz[z]]) for z in zs]
+            a.plot(zs, [x[0] for x in ms], "--", label=f"{name} {lab}")
     ax[0, 0].set_title("(a) v_rms (markers), <vx+vy> (dashed)")
     ax[0, 1].set_title("(b) vorticity length")
-    ax[0, 3].set_title("(d) <|div v|> / (v_rms/R)")
+    ax[0, 3].set_title(f"(d) <|div v|> / (v_rms/R); dashed: v over {s['width']} nodes")
     gref = max(s["gammas"])
     centres = 0.5 * (BINS[1:] + BINS[:-1])
     for (z, g), h in sorted(hists.items()):
