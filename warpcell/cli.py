@@ -81,7 +81,7 @@ def cmd_sweep(args) -> int:
 
 def _finish(done: bool, sim, store: str) -> int:
     if done:
-        print(f"warpcell: done at t = {sim.time:g} (step {sim.step_count}); trajectory in {store}")
+        print(f"warpcell: done at t = {sim.time:g} (step {sim.step_count}, patch {sim.patch}); trajectory in {store}")
         return 0
     print(f"warpcell: interrupted at t = {sim.time:g} (step {sim.step_count}); checkpoint written; "
           f"continue with: warpcell resume {store}", file=sys.stderr)
