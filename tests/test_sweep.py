@@ -142,6 +142,13 @@ def test_memory_estimate_matches_benchmarks():
     assert 36e3 < per_cell < 40e3  # docs/BENCHMARKS.md: ~38 KB per cell
 
 
+def test_memory_estimate_of_a_run_whose_patches_may_grow_is_that_of_the_widest():
+    def scene(**cells):
+        return validate_scene({"lattice": {"Lx": 400, "Ly": 400}, "cells": {"N": 896, **cells}})
+
+    assert estimate_run_bytes(scene(patch_max=49)) == estimate_run_bytes(scene(patch=49)) > estimate_run_bytes(scene())
+
+
 def _device_bytes(*objects) -> int:
     """Bytes of the distinct Warp arrays held by ``objects`` and by their attributes, two levels deep."""
     seen, total = set(), 0

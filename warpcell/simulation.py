@@ -194,10 +194,10 @@ class Simulation:
         steps = round(t_relax / self.numerics.dt)
         if steps <= 0:
             return
-        passive = self._passive_stepper()
         # every kernel of the relaxation and of the run after it (output included) compiles at once
-        compile_kernels(self.device, passive.kernels_launched(output=False) + self.stepper.kernels_launched())
-        self._advance(steps, passive=passive)  # (empties the cache)
+        compile_kernels(self.device, self._passive_stepper().kernels_launched(output=False)
+                        + self.stepper.kernels_launched())
+        self._advance(steps, passive=True)  # (empties the cache)
         self.state.step, self.state.time = 0, 0.0
 
     def _passive_stepper(self) -> Stepper:
@@ -213,13 +213,13 @@ class Simulation:
         """Advance n time steps, checking the cells' health every ``check_every`` steps and at the end."""
         self._advance(int(n))
 
-    def _advance(self, n: int, stop=None, passive: Stepper | None = None) -> bool:
-        """n steps (of ``passive``, a ``_passive_stepper``, if given) with a health check every ``check_every``
-        steps and at the end, where the patches also grow (``patch_max``); False if ``stop()``, asked at each
-        check, said stop (the state then ends on that check). On the GPU a check is read while the next
-        ``check_every`` steps run, and every check has been read when this returns."""
+    def _advance(self, n: int, stop=None, passive: bool = False) -> bool:
+        """n steps (of the passive model if ``passive``) with a health check every ``check_every`` steps and at
+        the end, where the patches also grow (``patch_max``); False if ``stop()``, asked at each check, said stop
+        (the state then ends on that check). On the GPU a check is read while the next ``check_every`` steps run,
+        and every check has been read when this returns."""
         every, lookahead = self.numerics.check_every, int(self.device.is_cuda)
-        stepper = passive or self.stepper
+        stepper = self._passive_stepper() if passive else self.stepper
         models = [m.passive() for m in self.replica_models] if passive else self.replica_models
         checks, stopped = [], False
         while n > 0:
@@ -236,7 +236,8 @@ class Simulation:
                 health = health.result()
                 diagnose_health(health, models, self.replica_sizes, self.numerics, step, time)
                 if patch == self.state.patch and self._outgrown(health):  # (a check of older patches: no)
-                    stepper = self._grow_patches(passive is not None)
+                    stepper = None  # (its arrays go first: ``_grow_patches``)
+                    stepper = self._grow_patches(passive)
         self._cache = {}
         return not stopped
 
@@ -253,11 +254,13 @@ class Simulation:
         P = min(self.numerics.patch_max, self.state.patch + 2 * math.ceil(self.model.lambda_))
         self._cache = {}  # (a copy requested before these steps is not this state's)
         a, s = self.checkpoint_arrays(), self.state
-        phi, origin = padded_patches(a["phi"], a["origin"], P, s.Lx, s.Ly)
-        self.state = State.from_numpy(phi, a["theta"], origin, s.Lx, s.Ly, scalar=self.scalar, device=self.device,
-                                      step=s.step, time=s.time, replicas=s.replicas)
-        self.stepper = Stepper(self.model, self.numerics, s.n_cells, P, s.Lx, s.Ly, self.scalar, self.device,
-                               replicas=s.replicas)
+        N, Lx, Ly, replicas, step, time = s.n_cells, s.Lx, s.Ly, s.replicas, s.step, s.time
+        # the old patch buffers are freed before the wider ones are allocated, for a run near the card's memory
+        self.state = self.stepper = s = None
+        phi, origin = padded_patches(a["phi"], a["origin"], P, Lx, Ly)
+        self.state = State.from_numpy(phi, a["theta"], origin, Lx, Ly, scalar=self.scalar, device=self.device,
+                                      step=step, time=time, replicas=replicas)
+        self.stepper = Stepper(self.model, self.numerics, N, P, Lx, Ly, self.scalar, self.device, replicas=replicas)
         self.stepper.set_replica_models(self.replica_models, self.replica_sizes)
         going_on = self._passive_stepper() if passive else self.stepper
         compile_kernels(self.device, list(dict.fromkeys(going_on.kernels_launched(output=not passive)

@@ -146,8 +146,9 @@ def expand_sweep(scene: dict, source: str = "scene") -> list[Run]:
 
 
 def _patch_side(scene: dict) -> int:
-    p = scene["cells"]["patch"]
-    return p if p else 2 * math.ceil(scene["model"]["R"] + 3.0 * scene["model"]["lambda"]) + 1
+    """The widest patches the run may have: its own, or those it may grow to (``cells.patch_max``)."""
+    p = scene["cells"]["patch"] or 2 * math.ceil(scene["model"]["R"] + 3.0 * scene["model"]["lambda"]) + 1
+    return max(p, scene["cells"].get("patch_max", 0))
 
 
 def estimate_run_bytes(scene: dict) -> int:
