@@ -283,8 +283,8 @@ def test_resume_on_wider_patches_keeps_every_cell_and_goes_on(tmp_path):
 
 
 def test_a_run_whose_patches_grow_resumes_bit_exact_before_and_after_the_growth(tmp_path):
-    """``cells.patch_max``: 19 x 19 patches grow to 23 at step 80 (its 8th check), during the run. Stopped at step
-    70 and resumed, the run grows at the same step; stopped at 120, it resumes on the grown patches, which its
+    """``cells.patch_max``: 19 x 19 patches grow to 23 at step 60 (its 6th check), during the run. Stopped at step
+    40 and resumed, the run grows at the same step; stopped at 120, it resumes on the grown patches, which its
     checkpoint records. Both end bit for bit as the run that never stopped."""
     raw = {k: dict(v) for k, v in SMALL.items()}
     raw["cells"].update(patch=19, patch_max=31)
@@ -294,8 +294,8 @@ def test_a_run_whose_patches_grow_resumes_bit_exact_before_and_after_the_growth(
     grown = []
     sim.add_callback(lambda s: grown.append(s.step_count) if s.patch == 23 and not grown else None, 10)
     assert driver.run_to_end(sim, scene)
-    assert sim.patch == 23 and grown == [80]
-    for checks, patch_at_resume in ((7, 19), (12, 23)):
+    assert sim.patch == 23 and grown == [60]
+    for checks, patch_at_resume in ((4, 19), (12, 23)):
         store = str(tmp_path / f"stopped{checks}.zarr")
         resumed, resumed_scene = stop_and_resume(scene, store, checks=checks)
         assert resumed.patch == patch_at_resume and resumed_scene["cells"]["patch"] == patch_at_resume

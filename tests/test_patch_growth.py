@@ -25,13 +25,32 @@ def test_patches_grow_before_the_edge_check_fires_and_stay_within_its_bound(devi
     for _ in range(50):
         sim.step(10)
         sides.append(sim.patch)
-    assert sides[0] == 21 and sides[-1] > 21 and set(np.diff(sides)) <= {0, 8}  # ceil(lambda) = 4 nodes a side
+    assert sides[0] == 21 and sides[-1] > 21
+    # ceil(lambda) = 4 nodes a side a growth, but never past patch_max
+    assert all(d == 8 or side == 41 for d, side in zip(np.diff(sides), sides[1:]) if d)
     assert sim.stepper.health(sim.state)[0, 3] < GROW_AT * sim.numerics.edge_max
     wide = warpcell.Simulation.from_fields(SMALL_DISC, [0.0], {**PASSIVE, "patch": 41}, device=device)
     wide.step(500)
     # phi cut at the edge never exceeded GROW_AT edge_max: the grown run stays that close to the wide one
     assert np.max(np.abs(sim.cell_fields() - wide.cell_fields())) < GROW_AT * sim.numerics.edge_max
     np.testing.assert_allclose(sim.cell_series()["area"], wide.cell_series()["area"], rtol=1e-3)
+
+
+def test_a_check_read_one_interval_late_grows_the_patches_once(device):
+    """On a GPU each check is read while the next interval runs (``checks_in_flight``): the patches grow one
+    interval later, and the check in flight, of the old patches, does not grow them again."""
+    sides = {}
+    for late in (0, 1):
+        sim = warpcell.Simulation.from_fields(SMALL_DISC, [0.0], {**PASSIVE, "patch": 21, "patch_max": 41},
+                                              device=device)
+        sim.checks_in_flight = late
+        sides[late] = []
+        for _ in range(12):
+            sim.step(20)  # two checks a call: one is read while the other's interval runs
+            sides[late].append(sim.patch)
+    first = [s.index(29) for s in sides.values()]
+    assert set(np.diff(sides[1])) <= {0, 8} and first[1] >= first[0]
+    assert sides[1][-1] == sides[0][-1] == 37
 
 
 def test_the_relaxation_grows_them_too(device):

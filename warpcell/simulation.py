@@ -50,8 +50,9 @@ def periodic_centres(phi: np.ndarray, Lx: int, Ly: int) -> np.ndarray:
 
 
 #: a run with ``patch_max`` grows its patches once a cell's largest |phi| on its patch edge passes this fraction of
-#: ``edge_max``, so that the truncation there stays below ``edge_max`` while the patch widens
-GROW_AT = 0.5
+#: ``edge_max``: a quarter, so that a check read one interval late (on a GPU) still finds the edge below edge_max
+#: while a fast cell doubles it every interval (``tests/test_patch_growth.py``)
+GROW_AT = 0.25
 
 
 class Simulation:
@@ -70,6 +71,7 @@ class Simulation:
         self.replica_sizes = [state.n_cells]  # cells per replica (see ``batch``)
         self.replica_models = [model]  # their coefficients (zeta, K, J may differ between replicas)
         self._cache: dict[str, Any] = {}  # host copies of the current state's output (emptied by every step)
+        self.checks_in_flight = int(device.is_cuda)  # health checks read one interval late: the GPU never waits
 
     # -- construction --------------------------------------------------------------------------
     @classmethod
@@ -218,7 +220,7 @@ class Simulation:
         the end, where the patches also grow (``patch_max``); False if ``stop()``, asked at each check, said stop
         (the state then ends on that check). On the GPU a check is read while the next ``check_every`` steps run,
         and every check has been read when this returns."""
-        every, lookahead = self.numerics.check_every, int(self.device.is_cuda)
+        every, lookahead = self.numerics.check_every, self.checks_in_flight
         stepper = self._passive_stepper() if passive else self.stepper
         models = [m.passive() for m in self.replica_models] if passive else self.replica_models
         checks, stopped = [], False
