@@ -238,7 +238,7 @@ class Simulation:
                 health = health.result()
                 diagnose_health(health, models, self.replica_sizes, self.numerics, step, time)
                 if patch == self.state.patch and self._outgrown(health):  # (a check of older patches: no)
-                    stepper = None  # (its arrays go first: ``_grow_patches``)
+                    del stepper  # (its arrays go before the wider ones come: ``_grow_patches``)
                     stepper = self._grow_patches(passive)
         self._cache = {}
         return not stopped
@@ -252,7 +252,7 @@ class Simulation:
         """Pad every patch with ceil(lambda) zero nodes a side (at most to ``patch_max``; ``padded_patches``) and
         build the steppers for the new side; returns the one to go on with (the passive one in ``relax``). The
         tail decays by about e^-2 over lambda nodes, so one growth brings an edge at ``GROW_AT`` edge_max down to
-        a tenth of it. A run continued from a checkpoint grows at the same step."""
+        a seventh of it. A run continued from a checkpoint grows at the same step."""
         P = min(self.numerics.patch_max, self.state.patch + 2 * math.ceil(self.model.lambda_))
         self._cache = {}  # (a copy requested before these steps is not this state's)
         a, s = self.checkpoint_arrays(), self.state
