@@ -194,6 +194,12 @@ def test_patch_max_lets_a_run_on_tight_patches_go_on_and_says_so():
                                     _time_and_mass, jobs=1, log=lambda m: None)
     assert "patch edge" in fixed["status"]
     assert grown["status"].startswith("ok (patches grew from 21 to ") and grown["t"][-1] == 10
+    paper = common.settings(common.parser("x").parse_args(["--size", "paper"]))
+    assert (paper["patch"], paper["patch_max"]) == (49, 65)  # the preset's: its patches grow
+    for bad in (["--size", "paper", "--patch", "81"], ["--size", "tiny", "--patch-max", "65"],
+                ["--size", "tiny", "--patch-max", "44"]):
+        with pytest.raises(SystemExit, match="--patch-max"):
+            common.settings(common.parser("x").parse_args(bad))
 
 
 def test_zetas_and_gammas_options_set_the_sweep_of_figs_5_to_7():

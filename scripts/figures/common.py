@@ -50,12 +50,15 @@ BASE_MODEL = {"R": 8.0, "lambda": 4.0, "gamma": 0.05, "mu": 3.0, "kappa": 0.2, "
               "zeta": 0.0, "K": 2e-5, "J": 4e-3}  # mu from --mu
 J_PAPER = 4e-3
 
-# patch 0: sized from R and lambda (41); the short runs of tiny and small keep it
+# patch 0: sized from R and lambda (41); the short runs of tiny and small keep it and never grow it (patch_max 0);
+# the paper size takes the preset's patch and lets it grow as the preset does
+PAPER_CELLS = load_preset("paper")["cells"]
 SIZES = {
-    "tiny": dict(L=48, N=12, t_relax=20.0, t_run=20.0, sample_every=5.0, replicas=1, width=8, patch=0),
-    "small": dict(L=64, N=23, t_relax=100.0, t_run=300.0, sample_every=10.0, replicas=2, width=12, patch=0),
+    "tiny": dict(L=48, N=12, t_relax=20.0, t_run=20.0, sample_every=5.0, replicas=1, width=8, patch=0, patch_max=0),
+    "small": dict(L=64, N=23, t_relax=100.0, t_run=300.0, sample_every=10.0, replicas=2, width=12, patch=0,
+                  patch_max=0),
     "paper": dict(L=400, N=896, t_relax=200.0, t_run=15000.0, sample_every=50.0, replicas=5, width=24,
-                  patch=load_preset("paper")["cells"]["patch"]),
+                  patch=PAPER_CELLS["patch"], patch_max=PAPER_CELLS["patch_max"]),
 }
 
 
@@ -70,9 +73,9 @@ def parser(description: str) -> argparse.ArgumentParser:
     p.add_argument("--sample-every", type=float, default=None, help="time units between samples (default by size)")
     p.add_argument("--patch", type=int, default=None,
                    help="patch side, odd (default by size; 0: sized from R and lambda)")
-    p.add_argument("--patch-max", type=int, default=0,
+    p.add_argument("--patch-max", type=int, default=None,
                    help="let the patches grow up to this odd side when a cell nears their edge (cells.patch_max; "
-                        "default 0: they never grow)")
+                        "0: they never grow; default by size: the paper preset's 65 at the paper size, else 0)")
     p.add_argument("--width", type=int, default=None,
                    help="coarse-graining width in nodes (paper 24; default 24/12/8 for paper/small/tiny)")
     p.add_argument("--j-factor", type=float, default=1.0,
@@ -119,7 +122,8 @@ def settings(args, overrides: dict | None = None, options: tuple = ()) -> dict:
     s = dict(SIZES[args.size])
     s.update((overrides or {}).get(args.size, {}))
     for key, attr in (("replicas", "replicas"), ("t_run", "t_run"), ("t_relax", "t_relax"),
-                      ("sample_every", "sample_every"), ("width", "width"), ("patch", "patch"), *options):
+                      ("sample_every", "sample_every"), ("width", "width"), ("patch", "patch"),
+                      ("patch_max", "patch_max"), *options):
         v = getattr(args, attr)
         if v is not None:
             s[key] = v
@@ -133,8 +137,11 @@ def settings(args, overrides: dict | None = None, options: tuple = ()) -> dict:
     if steps < 1 or abs(steps - round(steps)) > 1e-6:
         raise SystemExit(f"error: --dt {args.dt:g} must be positive and divide the sampling interval "
                          f"{s['sample_every']:g} into whole steps; pick another --dt or --sample-every")
-    s.update(dt=args.dt, mu=args.mu, phi_max=args.phi_max, patch_max=args.patch_max, size=args.size, device=args.device,
-             j_factor=args.j_factor,
+    patch = s["patch"] or 2 * math.ceil(BASE_MODEL["R"] + 3 * BASE_MODEL["lambda"]) + 1
+    if s["patch_max"] and not (patch <= s["patch_max"] <= s["L"] and s["patch_max"] % 2):
+        raise SystemExit(f"error: --patch-max {s['patch_max']} must be odd and lie between the patch ({patch}) and "
+                         f"the lattice ({s['L']}); or give 0, for patches that never grow")
+    s.update(dt=args.dt, mu=args.mu, phi_max=args.phi_max, size=args.size, device=args.device, j_factor=args.j_factor,
              seed=args.seed, jobs=args.jobs, out=args.out, runs_dir=args.runs_dir)
     return s
 
