@@ -193,7 +193,7 @@ def test_patch_max_lets_a_run_on_tight_patches_go_on_and_says_so():
     fixed, grown = common.run_sweep([common.make_config(s, 0, zeta=0.01), common.make_config(growing, 0, zeta=0.01)],
                                     _time_and_mass, jobs=1, log=lambda m: None)
     assert "patch edge" in fixed["status"]
-    assert grown["status"].startswith("ok (patches grew from 21 to ") and grown["t"][-1] == 10
+    assert grown["status"].startswith("ok (patches grew from 21: to 29 by t = ") and grown["t"][-1] == 10
     paper = common.settings(common.parser("x").parse_args(["--size", "paper"]))
     assert (paper["patch"], paper["patch_max"]) == (49, 65)  # the preset's: its patches grow
     for bad in (["--size", "paper", "--patch", "81"], ["--size", "tiny", "--patch-max", "65"],

@@ -196,14 +196,17 @@ def run_one(job):
     except StabilityError as e:  # the passive relaxation itself failed: no sample to keep
         return dict(cfg=cfg, t=np.array([]), samples=[], status=f"failed in the relaxation: {str(e)[:120]}",
                     wall=time.time() - t0, final={})
-    dt, start_patch = sim.numerics.dt, sim.numerics.patch_size(sim.model)  # (the relaxation may have grown it)
+    dt = sim.numerics.dt
     steps_per = max(1, round(cfg["sample_every"] / dt))
     total = round(cfg["t_run"] / dt)
     times, samples, status = [], [], "ok"
+    patches = [(None, sim.numerics.patch_size(sim.model))]  # (t, side) at the start and at each sample that grew
 
     final = {}
 
     def take():
+        if sim.patch != patches[-1][1]:
+            patches.append((sim.time, sim.patch))
         fields, cells = sim.tissue_fields(), sim.cell_series()
         samples.append(sampler(sim, fields, cells, cfg))
         times.append(float(sim.time))
@@ -221,8 +224,11 @@ def run_one(job):
             break
         done += n
         stopped = take()
-    if sim.patch != start_patch:
-        status += f" (patches grew from {start_patch} to {sim.patch})"
+    if sim.patch != patches[-1][1]:  # (grew in the step that stopped the run)
+        patches.append((sim.time, sim.patch))
+    if len(patches) > 1:
+        status += (f" (patches grew from {patches[0][1]}: " + ", ".join(f"to {p} by t = {t:g}" for t, p in patches[1:])
+                   + ")")
     if cfg.get("keep_cells"):
         final["cell_fields"] = sim.cell_fields()
     return dict(cfg=cfg, t=np.array(times), samples=samples, status=status, wall=time.time() - t0, final=final)
