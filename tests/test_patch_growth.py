@@ -31,7 +31,7 @@ def test_patches_grow_before_the_edge_check_fires_and_stay_within_its_bound(devi
     assert sim.stepper.health(sim.state)[0, 3] < GROW_AT * sim.numerics.edge_max
     wide = warpcell.Simulation.from_fields(SMALL_DISC, [0.0], {**PASSIVE, "patch": 41}, device=device)
     wide.step(500)
-    # phi cut at the edge never exceeded GROW_AT edge_max: the grown run stays that close to the wide one
+    # the edge is cut at about GROW_AT edge_max before each growth: the grown run stays that close to the wide one
     assert np.max(np.abs(sim.cell_fields() - wide.cell_fields())) < GROW_AT * sim.numerics.edge_max
     np.testing.assert_allclose(sim.cell_series()["area"], wide.cell_series()["area"], rtol=1e-3)
 
