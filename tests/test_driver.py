@@ -305,6 +305,12 @@ def test_a_run_whose_patches_grow_resumes_bit_exact_before_and_after_the_growth(
         assert arrays["phi"].shape[1:] == (23, 23) and meta["scene"]["cells"]["patch"] == 23
 
 
+def test_a_checkpoint_scene_from_before_patch_max_resumes_on_patches_that_never_grow():
+    old = small_scene()
+    del old["cells"]["patch_max"]  # as stores written before session 40 hold it
+    assert driver.params_from_scene(old)["patch_max"] == 0
+
+
 def test_resume_refuses_to_narrow_the_patches(tmp_path):
     scene = small_scene(t_run=4.0)
     store = str(tmp_path / "narrow.zarr")
