@@ -20,6 +20,11 @@ def _check(name: str, value: Any, ok: bool, allowed: str) -> None:
         raise ParameterError(f"parameter {name} = {value!r} is not allowed: it must be {allowed}")
 
 
+def _side_or_zero(value: Any) -> bool:
+    """A patch side (an odd integer >= 5) or 0, its 'none'."""
+    return isinstance(value, int) and (value == 0 or (value >= 5 and value % 2 == 1))
+
+
 def _real(name: str, value: Any) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise ParameterError(f"parameter {name} = {value!r} is not allowed: it must be a finite number")
@@ -101,15 +106,8 @@ class Numerics:
         _check("stages", self.stages, isinstance(self.stages, int) and self.stages >= 2, "an integer >= 2")
         _check("stencil", self.stencil, self.stencil in STENCILS, f"one of {STENCILS}")
         _check("precision", self.precision, self.precision in PRECISIONS, f"one of {PRECISIONS}")
-        _check(
-            "patch",
-            self.patch,
-            isinstance(self.patch, int) and (self.patch == 0 or (self.patch >= 5 and self.patch % 2 == 1)),
-            "0 (automatic) or an odd integer >= 5",
-        )
-        grow = self.patch_max
-        _check("patch_max", grow, isinstance(grow, int) and (grow == 0 or (grow >= 5 and grow % 2 == 1)),
-               "0 (patches never grow) or an odd integer >= 5")
+        _check("patch", self.patch, _side_or_zero(self.patch), "0 (automatic) or an odd integer >= 5")
+        _check("patch_max", self.patch_max, _side_or_zero(self.patch_max), "0 (patches never grow) or an odd integer >= 5")
         _check("check_every", self.check_every, isinstance(self.check_every, int) and self.check_every >= 1, "an integer >= 1")
         _check("area_min", self.area_min, 0 < _real("area_min", self.area_min) < 1, "in (0, 1)")
         _check("area_max", self.area_max, _real("area_max", self.area_max) > 1, "> 1")
