@@ -196,9 +196,6 @@ class Simulation:
         steps = round(t_relax / self.numerics.dt)
         if steps <= 0:
             return
-        # every kernel of the relaxation and of the run after it (output included) compiles at once
-        compile_kernels(self.device, self._passive_stepper().kernels_launched(output=False)
-                        + self.stepper.kernels_launched())
         self._advance(steps, passive=True)  # (empties the cache)
         self.state.step, self.state.time = 0, 0.0
 
@@ -209,6 +206,12 @@ class Simulation:
                           replicas=self.state.replicas)
         passive.set_replica_models([m.passive() for m in self.replica_models], self.replica_sizes)
         return passive
+
+    def _compile(self, first: Stepper) -> None:
+        """Compile (or load) at once every kernel ``first`` launches and then the active stepper's, output
+        included: on a GPU one after another as first launched, they would take seconds each."""
+        kernels = first.kernels_launched(output=first is self.stepper) + self.stepper.kernels_launched()
+        compile_kernels(self.device, list(dict.fromkeys(kernels)))
 
     # -- time stepping -------------------------------------------------------------------------
     def step(self, n: int = 1) -> None:
@@ -222,6 +225,8 @@ class Simulation:
         and every check has been read when this returns."""
         every, lookahead = self.numerics.check_every, self.checks_in_flight
         stepper = self._passive_stepper() if passive else self.stepper
+        if passive:  # the relaxation's kernels and the run's after it
+            self._compile(stepper)
         models = [m.passive() for m in self.replica_models] if passive else self.replica_models
         checks, stopped = [], False
         while n > 0:
@@ -253,21 +258,20 @@ class Simulation:
         build the steppers for the new side; returns the one to go on with (the passive one in ``relax``). The
         tail decays by about e^-2 over lambda nodes, so one growth brings an edge at ``GROW_AT`` edge_max down to
         a seventh of it. A run continued from a checkpoint grows at the same step."""
-        P = min(self.numerics.patch_max, self.state.patch + 2 * math.ceil(self.model.lambda_))
-        self._cache = {}  # (a copy requested before these steps is not this state's)
-        a, s = self.checkpoint_arrays(), self.state
+        s = self.state
+        P = min(self.numerics.patch_max, s.patch + 2 * math.ceil(self.model.lambda_))
+        phi, origin = padded_patches(s.phi.numpy(), s.origin.numpy(), P, s.Lx, s.Ly)  # (host copies)
+        theta = s.theta.numpy().copy()
         N, Lx, Ly, replicas, step, time = s.n_cells, s.Lx, s.Ly, s.replicas, s.step, s.time
         # the old patch buffers are freed before the wider ones are allocated, for a run near the card's memory
         self.state = self.stepper = s = None
-        phi, origin = padded_patches(a["phi"], a["origin"], P, Lx, Ly)
-        self.state = State.from_numpy(phi, a["theta"], origin, Lx, Ly, scalar=self.scalar, device=self.device,
+        self.state = State.from_numpy(phi, theta, origin, Lx, Ly, scalar=self.scalar, device=self.device,
                                       step=step, time=time, replicas=replicas)
         self.stepper = Stepper(self.model, self.numerics, N, P, Lx, Ly, self.scalar, self.device, replicas=replicas)
         self.stepper.set_replica_models(self.replica_models, self.replica_sizes)
         going_on = self._passive_stepper() if passive else self.stepper
-        compile_kernels(self.device, list(dict.fromkeys(going_on.kernels_launched(output=not passive)
-                                                        + self.stepper.kernels_launched())))
-        self._cache = {}
+        self._compile(going_on)
+        self._cache = {}  # (host copies of the old state)
         return going_on
 
     def add_callback(self, callback: Callable[["Simulation"], Any], every: int) -> None:
