@@ -42,6 +42,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import warp as wp  # noqa: E402
 
+from warpcell.parameters import from_mapping  # noqa: E402
 from warpcell.scene import load_preset  # noqa: E402
 
 wp.config.log_level = 30  # no module-load chatter
@@ -137,7 +138,8 @@ def settings(args, overrides: dict | None = None, options: tuple = ()) -> dict:
     if steps < 1 or abs(steps - round(steps)) > 1e-6:
         raise SystemExit(f"error: --dt {args.dt:g} must be positive and divide the sampling interval "
                          f"{s['sample_every']:g} into whole steps; pick another --dt or --sample-every")
-    patch = s["patch"] or 2 * math.ceil(BASE_MODEL["R"] + 3 * BASE_MODEL["lambda"]) + 1
+    model, numerics = from_mapping({**BASE_MODEL, "patch": s["patch"]})
+    patch = numerics.patch_size(model)
     if s["patch_max"] and not (patch <= s["patch_max"] <= s["L"] and s["patch_max"] % 2):
         raise SystemExit(f"error: --patch-max {s['patch_max']} must be odd and lie between the patch ({patch}) and "
                          f"the lattice ({s['L']}); or give 0, for patches that never grow")
@@ -204,9 +206,12 @@ def run_one(job):
 
     final = {}
 
-    def take():
+    def note_growth():
         if sim.patch != patches[-1][1]:
             patches.append((sim.time, sim.patch))
+
+    def take():
+        note_growth()
         fields, cells = sim.tissue_fields(), sim.cell_series()
         samples.append(sampler(sim, fields, cells, cfg))
         times.append(float(sim.time))
@@ -224,8 +229,7 @@ def run_one(job):
             break
         done += n
         stopped = take()
-    if sim.patch != patches[-1][1]:  # (grew in the step that stopped the run)
-        patches.append((sim.time, sim.patch))
+    note_growth()  # (in the steps that stopped the run)
     if len(patches) > 1:
         status += (f" (patches grew from {patches[0][1]}: " + ", ".join(f"to {p} by t = {t:g}" for t, p in patches[1:])
                    + ")")
